@@ -1,0 +1,14 @@
+"""hexlib — simulation and swarm optimisation of small-scale piezoelectric hexapod robots.
+
+Layers: :mod:`hexlib.params` (dataclasses, SI units, provenance) -> :mod:`hexlib.model` (beam modes,
+equations of motion, fast and reference integrators) -> :mod:`hexlib.sensing` -> :mod:`hexlib.optimize`.
+"""
+
+from .params import Robot, nominal_robot
+from .swarm import sample_swarm
+from .model import SimSettings, SimulationDiverged, SpeedDetails, Trajectory, simulate, walking_speed
+
+__version__ = "0.1.0"
+
+__all__ = ["Robot", "nominal_robot", "sample_swarm", "simulate", "walking_speed", "SimSettings",
+           "SimulationDiverged", "SpeedDetails", "Trajectory"]

@@ -1,0 +1,205 @@
+"""Fast batched integrator: semi-implicit Euler, fixed step, numba, parallel over robots.
+
+Each robot is integrated sequentially by one thread (``prange`` over robots only), so the numbers do
+not depend on the thread count.  Contact mode transitions are applied once per step at the start of
+the step; the drive voltage of a step is its exact time average, so a switch inside a step is
+weighted correctly.  Measurements are taken by linear interpolation between steps at exact drive
+phases:
+
+* speed: least-squares slope of x (and y) sampled at the start of every drive cycle in the window;
+* phase statistics: sum and sum of squares, over the cycles of the window, of four foot measures of
+  every leg at ``n_phase`` equally spaced drive phases (see :data:`MEASURES`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .equations import (N_FOOT_OUT, N_STATE, P_DT, P_FREQ, P_TON, accelerations,
+                        contact_forces, drive_voltages)
+
+#: foot measures recorded at each drive phase, all relative to the body (body frame), metres / m/s
+MEASURES = ("z", "x", "vz", "vx")
+N_MEAS = 4
+
+# per-robot scalar outputs
+O_SPEED_X, O_SPEED_Y, O_CONTACT, O_MEAN_Z, O_STATUS, O_T_FAIL, O_N_STROBE, O_MEAN_PITCH, \
+    O_MEAN_ROLL, O_X_END = range(10)
+N_OUT = 10
+
+STATUS_OK, STATUS_DIVERGED = 0, 1
+Q_LIMIT_M = 5e-3  # a foot deflection above 5 mm is far outside the linear beam model: diverged
+
+
+@njit(cache=True)
+def _measure(y, LEG, i, k):
+    qv, qh = y[10 + 2 * i], y[11 + 2 * i]
+    if k == 0:
+        return qv * LEG[i, 8] + qh * LEG[i, 11]
+    if k == 1:
+        return qv * LEG[i, 6] + qh * LEG[i, 9]
+    qdv, qdh = y[22 + 2 * i], y[23 + 2 * i]
+    if k == 2:
+        return qdv * LEG[i, 8] + qdh * LEG[i, 11]
+    return qdv * LEG[i, 6] + qdh * LEG[i, 9]
+
+
+@njit(cache=True)
+def _healthy(y):
+    for j in range(N_STATE):
+        if not math.isfinite(y[j]):
+            return False
+    for j in range(10, 22):
+        if abs(y[j]) > Q_LIMIT_M:
+            return False
+    if abs(y[3]) > 1.0 or abs(y[4]) > 1.0 or y[2] < -0.02 or y[2] > 0.2:
+        return False
+    return True
+
+
+@njit(cache=True)
+def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every,
+            out, fsum, fsq, fcnt, rec_y, rec_foot, rec_mode, rec_u):
+    """Integrate one robot for ``n_steps`` steps; fill its outputs (see module docstring)."""
+    dt = P[P_DT]
+    freq = P[P_FREQ]
+    ton = P[P_TON]
+    y = y0.copy()
+    acc = np.zeros(17)
+    foot = np.zeros((6, N_FOOT_OUT))
+    mode = np.zeros(6, dtype=np.int8)
+    anchor = np.zeros((6, 2))
+    sdir = np.zeros((6, 2))
+    prev_meas = np.zeros((6, N_MEAS))
+    for i in range(6):
+        for k in range(N_MEAS):
+            prev_meas[i, k] = _measure(y, LEG, i, k)
+    prev_x = y[0]
+    prev_y = y[1]
+    # regression sums for the stroboscopic speed fit (time measured from the window start)
+    t_ref = ton + m_start / (freq * n_phase)
+    s_n = 0.0
+    s_t = 0.0
+    s_tt = 0.0
+    s_x = 0.0
+    s_tx = 0.0
+    s_y = 0.0
+    s_ty = 0.0
+    n_win = 0
+    contact_acc = 0.0
+    z_acc = 0.0
+    pitch_acc = 0.0
+    roll_acc = 0.0
+    c_prev = (0.0 - ton) * freq * n_phase
+    status = 0
+    t_fail = 0.0
+    n_rec = 0
+    for step in range(n_steps):
+        t0 = step * dt
+        t1 = (step + 1) * dt
+        ua, ub = drive_voltages(t0, t1, P)
+        contact_forces(y, P, LEG, TER, mode, anchor, sdir, True, foot)
+        if rec_every > 0 and step % rec_every == 0:
+            for j in range(N_STATE):
+                rec_y[n_rec, j] = y[j]
+            for i in range(6):
+                for j in range(N_FOOT_OUT):
+                    rec_foot[n_rec, i, j] = foot[i, j]
+                rec_mode[n_rec, i] = mode[i]
+            rec_u[n_rec, 0] = ua
+            rec_u[n_rec, 1] = ub
+            n_rec += 1
+        accelerations(y, P, LEG, ua, ub, foot, acc)
+        for j in range(5):
+            y[5 + j] += acc[j] * dt
+        for j in range(12):
+            y[22 + j] += acc[5 + j] * dt
+        for j in range(5):
+            y[j] += y[5 + j] * dt
+        for j in range(12):
+            y[10 + j] += y[22 + j] * dt
+        if step % 128 == 0 or step == n_steps - 1:
+            if not _healthy(y):
+                status = 1
+                t_fail = t1
+                break
+        # --- measurements at exact drive phases inside this step
+        c = (t1 - ton) * freq * n_phase
+        m_lo = int(math.floor(c_prev)) + 1
+        m_hi = int(math.floor(c))
+        if m_hi >= m_start and m_lo <= m_end:
+            if m_lo < m_start:
+                m_lo = m_start
+            if m_hi > m_end:
+                m_hi = m_end
+            for m in range(m_lo, m_hi + 1):
+                w = (m - c_prev) / (c - c_prev)
+                b = m % n_phase
+                if b == 0:
+                    tm = ton + m / (freq * n_phase) - t_ref
+                    xm = prev_x + w * (y[0] - prev_x)
+                    ym = prev_y + w * (y[1] - prev_y)
+                    s_n += 1.0
+                    s_t += tm
+                    s_tt += tm * tm
+                    s_x += xm
+                    s_tx += tm * xm
+                    s_y += ym
+                    s_ty += tm * ym
+                if m < m_end:
+                    fcnt[b] += 1.0
+                    for i in range(6):
+                        for k in range(N_MEAS):
+                            cur = _measure(y, LEG, i, k)
+                            v = prev_meas[i, k] + w * (cur - prev_meas[i, k])
+                            fsum[k, i, b] += v
+                            fsq[k, i, b] += v * v
+        if c >= m_start and c_prev < m_end:
+            n_win += 1
+            nc = 0
+            for i in range(6):
+                if foot[i, 5] > 0.0:
+                    nc += 1
+            contact_acc += nc / 6.0
+            z_acc += y[2]
+            roll_acc += y[3]
+            pitch_acc += y[4]
+        for i in range(6):
+            for k in range(N_MEAS):
+                prev_meas[i, k] = _measure(y, LEG, i, k)
+        prev_x = y[0]
+        prev_y = y[1]
+        c_prev = c
+    den = s_n * s_tt - s_t * s_t
+    if status == 0 and s_n >= 3 and den > 0:
+        out[0] = (s_n * s_tx - s_t * s_x) / den
+        out[1] = (s_n * s_ty - s_t * s_y) / den
+    else:
+        out[0] = np.nan
+        out[1] = np.nan
+    if n_win > 0:
+        out[2] = contact_acc / n_win
+        out[3] = z_acc / n_win
+        out[7] = pitch_acc / n_win
+        out[8] = roll_acc / n_win
+    out[4] = status
+    out[5] = t_fail
+    out[6] = s_n
+    out[9] = y[0]
+    return n_rec
+
+
+@njit(parallel=True, cache=True)
+def run_batch(P, LEG, TER, Y0, n_steps, m_start, m_end, n_phase, out, fsum, fsq, fcnt):
+    """All robots in parallel (one thread per robot at a time), no trajectory recording."""
+    n = P.shape[0]
+    dummy_y = np.zeros((1, N_STATE))
+    dummy_f = np.zeros((1, 6, N_FOOT_OUT))
+    dummy_m = np.zeros((1, 6), dtype=np.int8)
+    dummy_u = np.zeros((1, 2))
+    for r in prange(n):
+        run_one(P[r], LEG[r], TER[r], Y0[r], n_steps[r], m_start[r], m_end[r], n_phase, 0,
+                out[r], fsum[r], fsq[r], fcnt[r], dummy_y, dummy_f, dummy_m, dummy_u)

@@ -1,0 +1,280 @@
+"""Robot parameters: frozen dataclasses in SI units with provenance.
+
+The nominal numbers live in ``data/nominal_robot.toml``; every number there carries a source or an
+``ASSUMPTION`` tag, which :func:`provenance` returns.  Per-leg fabrication scatter lives in
+:class:`LegVariation` (six values per field, legs ordered L1, L2, L3, R1, R2, R3 — L/R = left/right,
+1 = front), so a :class:`Robot` fully describes one physical robot on its own terrain patch.
+
+Every dataclass validates itself on construction and raises ``ValueError`` naming the offending
+field and its valid range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+DATA_DIR = Path(__file__).resolve().parents[1] / "data"
+NOMINAL_FILE = DATA_DIR / "nominal_robot.toml"
+VARIANCE_FILE = DATA_DIR / "swarm_variance.toml"
+
+LEG_NAMES = ("L1", "L2", "L3", "R1", "R2", "R3")
+#: tripod membership of each leg in LEG_NAMES order: A = {L1, R2, L3}, B = {R1, L2, R3}
+TRIPOD = (0, 1, 0, 1, 0, 1)
+N_LEGS = 6
+
+
+def _check(name: str, value: float, lo: float, hi: float, *, lo_open=False, hi_open=False) -> None:
+    """Raise ValueError unless ``value`` is finite and inside the stated interval."""
+    v = float(value)
+    ok = math.isfinite(v)
+    if ok:
+        ok = (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+    if not ok:
+        lb = "(" if lo_open else "["
+        rb = ")" if hi_open else "]"
+        raise ValueError(f"{name}={value!r} is invalid: valid range is {lb}{lo:g}, {hi:g}{rb}")
+
+
+def _check_pos(name: str, value: float, hi: float = math.inf) -> None:
+    _check(name, value, 0.0, hi, lo_open=True)
+
+
+@dataclass(frozen=True)
+class PiezoStrip:
+    """Bimorph PZT strip (series poled).  SI units."""
+
+    length_m: float
+    width_m: float
+    thickness_m: float
+    d31_m_per_v: float
+    youngs_modulus_pa: float
+    density_kg_m3: float
+
+    def __post_init__(self):
+        for f in ("length_m", "width_m", "thickness_m", "youngs_modulus_pa", "density_kg_m3"):
+            _check_pos(f"piezo.{f}", getattr(self, f))
+        _check("piezo.d31_m_per_v", self.d31_m_per_v, -1e-9, 1e-9)
+
+    @property
+    def blocked_moment_per_volt(self) -> float:
+        """Blocked bending moment per volt of a series bimorph, N m / V: E w t |d31| / 4."""
+        return self.youngs_modulus_pa * self.width_m * self.thickness_m * abs(self.d31_m_per_v) / 4.0
+
+
+@dataclass(frozen=True)
+class LegDesign:
+    """Nominal leg: PLA beam with the strip bonded on top, tip (foot) mass, damping, misalignment."""
+
+    pla_youngs_modulus_pa: float
+    pla_density_kg_m3: float
+    width_m: float
+    thickness_m: float
+    length_m: float
+    bonded_length_m: float
+    foot_mass_kg: float
+    damping_ratio: float
+    alpha_rad: float
+    beta_rad: float
+
+    def __post_init__(self):
+        for f in ("pla_youngs_modulus_pa", "pla_density_kg_m3", "width_m", "thickness_m", "length_m"):
+            _check_pos(f"leg.{f}", getattr(self, f))
+        _check("leg.bonded_length_m", self.bonded_length_m, 0.0, self.length_m, lo_open=True)
+        _check("leg.foot_mass_kg", self.foot_mass_kg, 0.0, 1.0)
+        _check("leg.damping_ratio", self.damping_ratio, 0.0, 1.0, lo_open=True, hi_open=True)
+        _check("leg.alpha_rad", self.alpha_rad, -math.pi / 2, math.pi / 2, lo_open=True, hi_open=True)
+        _check("leg.beta_rad", self.beta_rad, -math.pi / 2, math.pi / 2, lo_open=True, hi_open=True)
+
+
+@dataclass(frozen=True)
+class BodyDesign:
+    """Rigid chassis and leg layout (body frame: x forward, y left, z up, origin at the CoM)."""
+
+    chassis_mass_kg: float
+    inertia_roll_kg_m2: float
+    inertia_pitch_kg_m2: float
+    leg_spacing_x_m: float
+    root_offset_y_m: float
+    foot_post_height_m: float
+    com_offset_x_m: float = 0.0
+    com_offset_y_m: float = 0.0
+
+    def __post_init__(self):
+        for f in ("chassis_mass_kg", "inertia_roll_kg_m2", "inertia_pitch_kg_m2", "leg_spacing_x_m",
+                  "root_offset_y_m", "foot_post_height_m"):
+            _check_pos(f"body.{f}", getattr(self, f))
+        _check("body.com_offset_x_m", self.com_offset_x_m, -0.5 * self.leg_spacing_x_m, 0.5 * self.leg_spacing_x_m)
+        _check("body.com_offset_y_m", self.com_offset_y_m, -self.root_offset_y_m, self.root_offset_y_m)
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """Foot-ground contact and terrain of one robot's patch of ground."""
+
+    normal_stiffness_n_m: float
+    tangential_stiffness_n_m: float
+    restitution: float
+    mu_static: float
+    mu_kinetic: float
+    slope_rad: float = 0.0
+    roughness_rms_m: float = 0.0
+    roughness_corr_m: float = 2e-3
+    roughness_seed: int = 0
+
+    def __post_init__(self):
+        _check("terrain.normal_stiffness_n_m", self.normal_stiffness_n_m, 1e2, 1e6)
+        _check("terrain.tangential_stiffness_n_m", self.tangential_stiffness_n_m, 1e2, 1e6)
+        _check("terrain.restitution", self.restitution, 0.0, 1.0, lo_open=True, hi_open=True)
+        _check("terrain.mu_static", self.mu_static, 0.0, 3.0, lo_open=True)
+        # mu_kinetic < mu_static keeps the re-stick speed threshold positive (see hexlib.model.equations)
+        _check("terrain.mu_kinetic", self.mu_kinetic, 0.0, self.mu_static, lo_open=True, hi_open=True)
+        _check("terrain.slope_rad", self.slope_rad, -0.3, 0.3)
+        _check("terrain.roughness_rms_m", self.roughness_rms_m, 0.0, 1e-3)
+        _check("terrain.roughness_corr_m", self.roughness_corr_m, 1e-4, 0.05)
+        if int(self.roughness_seed) != self.roughness_seed or self.roughness_seed < 0:
+            raise ValueError(f"terrain.roughness_seed={self.roughness_seed!r} must be a non-negative integer")
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Piezo drive amplitude and tripod phasing (frequency and duty cycle are per-call arguments)."""
+
+    voltage_v: float = 100.0
+    tripod_shift: str = "half_period"
+
+    def __post_init__(self):
+        _check("drive.voltage_v", self.voltage_v, 0.0, 600.0)
+        if self.tripod_shift not in ("half_period", "complement"):
+            raise ValueError(f"drive.tripod_shift={self.tripod_shift!r}: valid values are 'half_period', 'complement'")
+
+
+def _six(name: str, value, lo: float, hi: float) -> tuple:
+    t = tuple(float(v) for v in value)
+    if len(t) != N_LEGS:
+        raise ValueError(f"{name} must have {N_LEGS} values (one per leg {LEG_NAMES}), got {len(t)}")
+    for i, v in enumerate(t):
+        _check(f"{name}[{i}]", v, lo, hi)
+    return t
+
+
+@dataclass(frozen=True)
+class LegVariation:
+    """Per-leg fabrication scatter (legs in LEG_NAMES order); all-ones/zeros is the nominal robot."""
+
+    ei_scale: tuple = (1.0,) * N_LEGS
+    foot_mass_scale: tuple = (1.0,) * N_LEGS
+    alpha_offset_rad: tuple = (0.0,) * N_LEGS
+    beta_offset_rad: tuple = (0.0,) * N_LEGS
+    gain_scale: tuple = (1.0,) * N_LEGS
+    damping_scale: tuple = (1.0,) * N_LEGS
+    root_height_offset_m: tuple = (0.0,) * N_LEGS
+
+    def __post_init__(self):
+        lim = {
+            "ei_scale": (0.05, 5.0), "foot_mass_scale": (0.0, 10.0), "alpha_offset_rad": (-1.0, 1.0),
+            "beta_offset_rad": (-1.0, 1.0), "gain_scale": (0.0, 5.0), "damping_scale": (0.05, 10.0),
+            "root_height_offset_m": (-3e-3, 3e-3),
+        }
+        for f, (lo, hi) in lim.items():
+            object.__setattr__(self, f, _six(f"variation.{f}", getattr(self, f), lo, hi))
+
+
+@dataclass(frozen=True)
+class Robot:
+    """One physical robot: design, fabrication scatter, its terrain and its drive amplitude."""
+
+    piezo: PiezoStrip
+    leg: LegDesign
+    body: BodyDesign
+    terrain: Terrain
+    drive: Drive = field(default_factory=Drive)
+    variation: LegVariation = field(default_factory=LegVariation)
+    gravity_m_s2: float = 9.81
+    label: str = "nominal"
+
+    def __post_init__(self):
+        for name, cls in (("piezo", PiezoStrip), ("leg", LegDesign), ("body", BodyDesign),
+                          ("terrain", Terrain), ("drive", Drive), ("variation", LegVariation)):
+            if not isinstance(getattr(self, name), cls):
+                raise ValueError(f"Robot.{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+        _check("gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)
+        for i in range(N_LEGS):
+            a = self.leg.alpha_rad + self.variation.alpha_offset_rad[i]
+            b = self.leg.beta_rad + self.variation.beta_offset_rad[i]
+            _check(f"alpha of leg {LEG_NAMES[i]} (rad)", a, -math.pi / 2, math.pi / 2, lo_open=True, hi_open=True)
+            _check(f"beta of leg {LEG_NAMES[i]} (rad)", b, -math.pi / 2, math.pi / 2, lo_open=True, hi_open=True)
+
+    def replace(self, **changes) -> "Robot":
+        """Copy with fields replaced (dataclasses.replace); nested dataclasses are replaced whole."""
+        return dataclasses.replace(self, **changes)
+
+    def hidden_parameters(self) -> dict:
+        """Flat dict of the parameters an observer cannot see (for oracle clustering studies)."""
+        v, t = self.variation, self.terrain
+        out = {
+            "chassis_mass_kg": self.body.chassis_mass_kg,
+            "com_offset_x_m": self.body.com_offset_x_m,
+            "com_offset_y_m": self.body.com_offset_y_m,
+            "mu_static": t.mu_static,
+            "mu_kinetic": t.mu_kinetic,
+            "restitution": t.restitution,
+            "log10_normal_stiffness": math.log10(t.normal_stiffness_n_m),
+            "slope_rad": t.slope_rad,
+            "roughness_rms_m": t.roughness_rms_m,
+        }
+        for f in ("ei_scale", "foot_mass_scale", "alpha_offset_rad", "beta_offset_rad", "gain_scale",
+                  "damping_scale", "root_height_offset_m"):
+            vals = np.asarray(getattr(v, f))
+            out[f + "_mean"] = float(vals.mean())
+            out[f + "_std"] = float(vals.std())
+        return out
+
+
+@lru_cache(maxsize=None)
+def _load(path: Path) -> dict:
+    with open(path, "rb") as fh:
+        return tomllib.load(fh)
+
+
+def _values(section: dict) -> dict:
+    return {k: v["value"] for k, v in section.items()}
+
+
+def provenance(path: Path = NOMINAL_FILE) -> "list[dict]":
+    """Every nominal number with its unit-bearing key and source tag, as a list of records."""
+    rows = []
+    for sec, entries in _load(path).items():
+        for key, ent in entries.items():
+            rows.append({"section": sec, "key": key, "value": ent["value"], "source": ent["source"]})
+    return rows
+
+
+def nominal_robot() -> Robot:
+    """The nominal robot of ``data/nominal_robot.toml`` (identical legs, nominal terrain)."""
+    d = _load(NOMINAL_FILE)
+    leg = _values(d["leg"])
+    leg["alpha_rad"] = math.radians(leg.pop("alpha_deg"))
+    leg["beta_rad"] = math.radians(leg.pop("beta_deg"))
+    ter = _values(d["terrain"])
+    ter["slope_rad"] = math.radians(ter.pop("slope_deg"))
+    return Robot(
+        piezo=PiezoStrip(**_values(d["piezo"])),
+        leg=LegDesign(**leg),
+        body=BodyDesign(**_values(d["body"])),
+        terrain=Terrain(**ter),
+        drive=Drive(**_values(d["drive"])),
+        gravity_m_s2=d["constants"]["gravity_m_s2"]["value"],
+        label="nominal",
+    )
+
+
+def variance_spec() -> dict:
+    """The sampling distributions of ``data/swarm_variance.toml``."""
+    return _load(VARIANCE_FILE)

@@ -1,0 +1,90 @@
+"""Heterogeneous swarms: robots drawn with fabrication scatter and their own terrain.
+
+Distributions come from ``data/swarm_variance.toml`` (all ASSUMPTIONs, see that file).  ``diversity``
+scales every spread: 0 gives n copies of the base robot, 1 the nominal spread, 2 twice as wide.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .params import N_LEGS, LegVariation, Robot, nominal_robot, variance_spec
+
+
+def _draw(spec: dict, rng: np.random.Generator, diversity: float, size=None, nominal: float = 0.0):
+    kind = spec["kind"]
+    d = diversity
+    if kind == "scale_normal":
+        z = rng.standard_normal(size)
+        lo = 1.0 + d * (spec["clip_lo"] - 1.0)
+        hi = 1.0 + d * (spec["clip_hi"] - 1.0)
+        return np.maximum(np.clip(1.0 + d * spec["sigma"] * z, lo, hi), 0.05)
+    if kind == "add_normal":
+        return d * spec["sigma"] * rng.standard_normal(size)
+    if kind == "scale_uniform":
+        u = rng.uniform(spec["lo_rel"], spec["hi_rel"], size)
+        return np.maximum(1.0 + d * u, 0.05)
+    if kind == "range":
+        u = rng.uniform(spec["lo"], spec["hi"], size)
+        return np.clip(nominal + d * (u - nominal), spec["phys_lo"], spec["phys_hi"])
+    raise ValueError(f"unknown distribution kind {kind!r} in swarm_variance.toml")
+
+
+def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base: Robot | None = None,
+                 terrain: bool = True) -> list:
+    """Draw ``n`` different robots (a list of :class:`Robot`).
+
+    ``rng`` must be a ``numpy.random.Generator`` (the same generator state gives the same swarm);
+    ``diversity`` >= 0 scales all spreads; ``terrain=False`` keeps every robot on the base terrain.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise ValueError(f"n={n!r} is invalid: need an integer >= 1")
+    if not (np.isfinite(diversity) and 0.0 <= diversity <= 5.0):
+        raise ValueError(f"diversity={diversity!r} is invalid: valid range is [0, 5]")
+    base = base or nominal_robot()
+    if not isinstance(base, Robot):
+        raise ValueError(f"base must be a hexlib Robot, got {type(base).__name__}")
+    spec = variance_spec()
+    pl, pr, pt = spec["per_leg"], spec["per_robot"], spec["terrain"]
+    robots = []
+    for k in range(int(n)):
+        legs = {name: _draw(pl[name], rng, diversity, N_LEGS) for name in pl}
+        var = LegVariation(
+            ei_scale=tuple(legs["ei_scale"]), foot_mass_scale=tuple(legs["foot_mass_scale"]),
+            alpha_offset_rad=tuple(np.radians(legs["alpha_offset_deg"])),
+            beta_offset_rad=tuple(np.radians(legs["beta_offset_deg"])),
+            gain_scale=tuple(legs["gain_scale"]), damping_scale=tuple(legs["damping_scale"]),
+            root_height_offset_m=tuple(legs["root_height_offset_m"]),
+        )
+        b = base.body
+        mass_scale = float(_draw(pr["chassis_mass_scale"], rng, diversity))
+        body = type(b)(
+            chassis_mass_kg=b.chassis_mass_kg * mass_scale,
+            inertia_roll_kg_m2=b.inertia_roll_kg_m2, inertia_pitch_kg_m2=b.inertia_pitch_kg_m2,
+            leg_spacing_x_m=b.leg_spacing_x_m, root_offset_y_m=b.root_offset_y_m,
+            foot_post_height_m=b.foot_post_height_m,
+            com_offset_x_m=b.com_offset_x_m + float(np.clip(_draw(pr["com_offset_x_m"], rng, diversity), -5e-3, 5e-3)),
+            com_offset_y_m=b.com_offset_y_m + float(np.clip(_draw(pr["com_offset_y_m"], rng, diversity), -5e-3, 5e-3)),
+        )
+        t = base.terrain
+        # always draw the terrain numbers so robot k's fabrication does not depend on `terrain`
+        mu_s = float(_draw(pt["mu_static"], rng, diversity, nominal=t.mu_static))
+        ratio = float(_draw(pt["mu_kinetic_ratio"], rng, diversity, nominal=t.mu_kinetic / t.mu_static))
+        e = float(_draw(pt["restitution"], rng, diversity, nominal=t.restitution))
+        logk = float(_draw(pt["log10_normal_stiffness_n_m"], rng, diversity, nominal=math.log10(t.normal_stiffness_n_m)))
+        slope = math.radians(float(_draw(pt["slope_deg"], rng, diversity, nominal=math.degrees(t.slope_rad))))
+        rough = float(_draw(pt["roughness_rms_m"], rng, diversity, nominal=t.roughness_rms_m))
+        corr = float(_draw(pt["roughness_corr_m"], rng, diversity, nominal=t.roughness_corr_m))
+        seed = int(rng.integers(0, 2**31 - 1))
+        if terrain:
+            ter = type(t)(normal_stiffness_n_m=10**logk, tangential_stiffness_n_m=10**logk, restitution=e,
+                          mu_static=mu_s, mu_kinetic=ratio * mu_s, slope_rad=slope, roughness_rms_m=rough,
+                          roughness_corr_m=corr, roughness_seed=seed)
+        else:
+            ter = t
+        robots.append(base.replace(body=body, terrain=ter, variation=var, label=f"robot{k:03d}"))
+    return robots
