@@ -66,12 +66,13 @@ N_L = 24
 AIR, STICK, SLIP = 0, 1, 2
 N_STATE = 34
 
-# foot_out columns: world position (3), world force (3), gap, normal trial force, |stick trial|, |v_t|
-F_PX, F_PY, F_PZ, F_FX, F_FY, F_FZ, F_GAP, F_FNTR, F_FTR, F_VT = range(10)
-N_FOOT_OUT = 10
+# foot_out columns: world position (3), world force (3), gap, normal trial force, |stick trial|, |v_t|,
+# then the lever (body-frame foot position rel. CoM, 3) and the force in body axes (3)
+F_PX, F_PY, F_PZ, F_FX, F_FY, F_FZ, F_GAP, F_FNTR, F_FTR, F_VT, F_BX, F_BY, F_BZ, F_FBX, F_FBY, F_FBZ = range(16)
+N_FOOT_OUT = 16
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def on_fraction(t0, t1, period, duty):
     """Fraction of [t0, t1] during which a square wave (on for duty*period from t=0) is on.
 
@@ -84,14 +85,14 @@ def on_fraction(t0, t1, period, duty):
     return (_cum_on(t1, period, duty) - _cum_on(a, period, duty)) / (t1 - t0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cum_on(t, period, duty):
     k = math.floor(t / period)
     r = t - k * period
     return k * duty * period + min(r, duty * period)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def drive_voltages(t0, t1, P):
     """Mean voltages (u_A, u_B) over [t0, t1]; t measured from the simulation start."""
     period = 1.0 / P[P_FREQ]
@@ -110,7 +111,7 @@ def drive_voltages(t0, t1, P):
     return ua, ub
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def terrain_height(TER, side, x, dx, rough):
     """Height and slope of the periodic terrain track ``side`` at x (linear interpolation)."""
     if rough == 0.0:
@@ -128,8 +129,21 @@ def terrain_height(TER, side, x, dx, rough):
     return h0 + f * (h1 - h0), (h1 - h0) / dx
 
 
-@njit(cache=True)
-def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_out):
+@njit(cache=True, inline="always")
+def _cos_sin(a):
+    """cos and sin; a 12th/13th-order Taylor polynomial below 0.25 rad (error ~1e-16), libm above."""
+    if abs(a) < 0.25:
+        a2 = a * a
+        c = 1.0 + a2 * (-0.5 + a2 * (4.1666666666666664e-02 + a2 * (-1.3888888888888889e-03 + a2 * (
+            2.4801587301587302e-05 + a2 * (-2.7557319223985888e-07 + a2 * 2.0876756987868100e-09)))))
+        s = a * (1.0 + a2 * (-1.6666666666666666e-01 + a2 * (8.3333333333333332e-03 + a2 * (
+            -1.9841269841269841e-04 + a2 * (2.7557319223985893e-06 + a2 * (-2.5052108385441720e-08 + a2 * 1.6059043836821613e-10))))))
+        return c, s
+    return math.cos(a), math.sin(a)
+
+
+@njit(cache=True, inline="always")
+def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_out, rot):
     """Foot positions and contact forces of the six feet; optionally apply the mode transitions.
 
     ``mode`` (int8[6]), ``anchor`` (float[6, 2]) and ``sdir`` (float[6, 2]) are the per-foot contact
@@ -139,7 +153,8 @@ def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_o
     """
     x, yy, z, phi, th = y[0], y[1], y[2], y[3], y[4]
     vx, vy, vz, dphi, dth = y[5], y[6], y[7], y[8], y[9]
-    cf, sf, ct_, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+    cf, sf = _cos_sin(phi)
+    ct_, st = _cos_sin(th)
     # R = Ry(th) Rx(phi)
     r00, r01, r02 = ct_, st * sf, st * cf
     r10, r11, r12 = 0.0, cf, -sf
@@ -229,46 +244,53 @@ def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_o
         foot_out[i, 7] = fn_tr
         foot_out[i, 8] = ftr
         foot_out[i, 9] = vt
+        foot_out[i, 10] = bx
+        foot_out[i, 11] = by
+        foot_out[i, 12] = bz
+        # force in body axes (R^T F)
+        foot_out[i, 13] = r00 * fx + r10 * fy + r20 * fn
+        foot_out[i, 14] = r01 * fx + r11 * fy + r21 * fn
+        foot_out[i, 15] = r02 * fx + r12 * fy + r22 * fn
+    rot[0] = r00
+    rot[1] = r01
+    rot[2] = r02
+    rot[3] = r10
+    rot[4] = r11
+    rot[5] = r12
+    rot[6] = r20
+    rot[7] = r21
+    rot[8] = r22
 
 
-@njit(cache=True)
-def accelerations(y, P, LEG, ua, ub, foot_out, acc):
-    """Body and modal accelerations given the contact forces already in ``foot_out``.
+@njit(cache=True, inline="always")
+def accelerations(y, P, LEG, ua, ub, foot_out, rot, acc):
+    """Body and modal accelerations from the contact forces and rotation left by :func:`contact_forces`.
 
     ``acc[0:5]`` body (xdd, ydd, zdd, phidd, thetadd), ``acc[5:17]`` modal qdd (leg-major).
     """
-    phi, th = y[3], y[4]
     dphi, dth = y[8], y[9]
-    cf, sf, ct_, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
-    r00, r01, r02 = ct_, st * sf, st * cf
-    r10, r11, r12 = 0.0, cf, -sf
-    r20, r21, r22 = -st, ct_ * sf, ct_ * cf
-    m_tot = P[P_MASS]
+    r00, r01, r02 = rot[0], rot[1], rot[2]
+    r10, r11, r12 = rot[3], rot[4], rot[5]
+    r20, r21, r22 = rot[6], rot[7], rot[8]
     sfx = 0.0
     sfy = 0.0
     sfz = 0.0
     tx = 0.0
     ty = 0.0
     for i in range(6):
-        fx, fy, fz = foot_out[i, 3], foot_out[i, 4], foot_out[i, 5]
-        sfx += fx
-        sfy += fy
-        sfz += fz
-        if fx != 0.0 or fy != 0.0 or fz != 0.0:
-            # force and lever in body axes (R^T F)
-            fbx = r00 * fx + r10 * fy + r20 * fz
-            fby = r01 * fx + r11 * fy + r21 * fz
-            fbz = r02 * fx + r12 * fy + r22 * fz
-            qv, qh = y[10 + 2 * i], y[11 + 2 * i]
-            bx = LEG[i, 0] + qv * LEG[i, 6] + qh * LEG[i, 9]
-            by = LEG[i, 1]
-            bz = LEG[i, 2] + qv * LEG[i, 8] + qh * LEG[i, 11]
+        if foot_out[i, 5] != 0.0 or foot_out[i, 3] != 0.0 or foot_out[i, 4] != 0.0:
+            sfx += foot_out[i, 3]
+            sfy += foot_out[i, 4]
+            sfz += foot_out[i, 5]
+            bx, by, bz = foot_out[i, 10], foot_out[i, 11], foot_out[i, 12]
+            fbx, fby, fbz = foot_out[i, 13], foot_out[i, 14], foot_out[i, 15]
             tx += by * fbz - bz * fby
             ty += bz * fbx - bx * fbz
     gx, gz = P[P_GX], P[P_GZ]
-    ax = sfx / m_tot + gx
-    ay = sfy / m_tot
-    az = sfz / m_tot + gz
+    inv_m = 1.0 / P[P_MASS]
+    ax = sfx * inv_m + gx
+    ay = sfy * inv_m
+    az = sfz * inv_m + gz
     aphi = tx / P[P_IXX]
     ath = ty / P[P_IYY]
     acc[0] = ax
@@ -277,40 +299,27 @@ def accelerations(y, P, LEG, ua, ub, foot_out, acc):
     acc[3] = aphi
     acc[4] = ath
     # proper acceleration of the CoM in body axes: R^T (a - g)
-    px_ = ax - gx
+    px_ = sfx * inv_m
     py_ = ay
-    pz_ = az - gz
+    pz_ = sfz * inv_m
     abx = r00 * px_ + r10 * py_ + r20 * pz_
-    aby = r01 * px_ + r11 * py_ + r21 * pz_
     abz = r02 * px_ + r12 * py_ + r22 * pz_
     for i in range(6):
         rx, ry, rz = LEG[i, 3], LEG[i, 4], LEG[i, 5]
-        # root acceleration: a_CoM + wdot x r + w x (w x r), body rates (dphi, dth, 0)
-        wdx = aphi
-        wdy = ath
-        cx = wdy * rz
-        cy = -wdx * rz
-        cz = wdx * ry - wdy * rx
-        # w x r
+        # root acceleration a_CoM + wdot x r + w x (w x r) with body rates (dphi, dth, 0); only the
+        # x and z components enter because the mode directions lie in the body x-z plane
         wrx = dth * rz
         wry = -dphi * rz
         wrz = dphi * ry - dth * rx
-        # w x (w x r)
-        ccx = dth * wrz
-        ccy = -dphi * wrz
-        ccz = dphi * wry - dth * wrx
-        arx = abx + cx + ccx
-        ary = aby + cy + ccy
-        arz = abz + cz + ccz
-        fx, fy, fz = foot_out[i, 3], foot_out[i, 4], foot_out[i, 5]
-        fbx = r00 * fx + r10 * fy + r20 * fz
-        fbz = r02 * fx + r12 * fy + r22 * fz
+        arx = abx + ath * rz + dth * wrz
+        arz = abz + (aphi * ry - ath * rx) + (dphi * wry - dth * wrx)
+        fbx = foot_out[i, 13]
+        fbz = foot_out[i, 15]
         u = ua if LEG[i, L_TRIPOD] == 0.0 else ub
         dvx, dvz = LEG[i, 6], LEG[i, 8]
         dhx, dhz = LEG[i, 9], LEG[i, 11]
         qv, qh = y[10 + 2 * i], y[11 + 2 * i]
         qdv, qdh = y[22 + 2 * i], y[23 + 2 * i]
-        # d vectors lie in the body x-z plane (d_y = 0)
         genv = LEG[i, L_GV] * u + (dvx * fbx + dvz * fbz) - LEG[i, L_GAV] * (dvx * arx + dvz * arz)
         genh = LEG[i, L_GH] * u + (dhx * fbx + dhz * fbz) - LEG[i, L_GAH] * (dhx * arx + dhz * arz)
         acc[5 + 2 * i] = (genv - LEG[i, L_CV] * qdv - LEG[i, L_KV] * qv) / LEG[i, L_MV]

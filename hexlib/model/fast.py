@@ -8,7 +8,8 @@ phases:
 
 * speed: least-squares slope of x (and y) sampled at the start of every drive cycle in the window;
 * phase statistics: sum and sum of squares, over the cycles of the window, of four foot measures of
-  every leg at ``n_phase`` equally spaced drive phases (see :data:`MEASURES`).
+  every leg at ``n_phase`` equally spaced drive phases (see :data:`MEASURES`), stored per robot as
+  ``fsum[phase, leg, measure]`` (only with ``want_phase``).
 """
 
 from __future__ import annotations
@@ -35,19 +36,6 @@ Q_LIMIT_M = 5e-3  # a foot deflection above 5 mm is far outside the linear beam 
 
 
 @njit(cache=True)
-def _measure(y, LEG, i, k):
-    qv, qh = y[10 + 2 * i], y[11 + 2 * i]
-    if k == 0:
-        return qv * LEG[i, 8] + qh * LEG[i, 11]
-    if k == 1:
-        return qv * LEG[i, 6] + qh * LEG[i, 9]
-    qdv, qdh = y[22 + 2 * i], y[23 + 2 * i]
-    if k == 2:
-        return qdv * LEG[i, 8] + qdh * LEG[i, 11]
-    return qdv * LEG[i, 6] + qdh * LEG[i, 9]
-
-
-@njit(cache=True)
 def _healthy(y):
     for j in range(N_STATE):
         if not math.isfinite(y[j]):
@@ -61,7 +49,7 @@ def _healthy(y):
 
 
 @njit(cache=True)
-def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every,
+def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_phase,
             out, fsum, fsq, fcnt, rec_y, rec_foot, rec_mode, rec_u):
     """Integrate one robot for ``n_steps`` steps; fill its outputs (see module docstring)."""
     dt = P[P_DT]
@@ -70,15 +58,11 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every,
     y = y0.copy()
     acc = np.zeros(17)
     foot = np.zeros((6, N_FOOT_OUT))
+    rot = np.zeros(9)
     mode = np.zeros(6, dtype=np.int8)
     anchor = np.zeros((6, 2))
     sdir = np.zeros((6, 2))
-    prev_meas = np.zeros((6, N_MEAS))
-    for i in range(6):
-        for k in range(N_MEAS):
-            prev_meas[i, k] = _measure(y, LEG, i, k)
-    prev_x = y[0]
-    prev_y = y[1]
+    y_prev = y.copy()
     # regression sums for the stroboscopic speed fit (time measured from the window start)
     t_ref = ton + m_start / (freq * n_phase)
     s_n = 0.0
@@ -97,11 +81,23 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every,
     status = 0
     t_fail = 0.0
     n_rec = 0
+    ye = y.copy()
+    acc_prev = np.zeros(17)
     for step in range(n_steps):
         t0 = step * dt
         t1 = (step + 1) * dt
-        ua, ub = drive_voltages(t0, t1, P)
-        contact_forces(y, P, LEG, TER, mode, anchor, sdir, True, foot)
+        # Leapfrog reading of semi-implicit Euler: positions live at t0, velocities at t0 - dt/2.
+        # Forces are evaluated at t0 with the velocities extrapolated to t0 and the drive averaged
+        # over [t0 - dt/2, t0 + dt/2], which removes the half-step lag of the plain scheme.
+        ua, ub = drive_voltages(t0 - 0.5 * dt, t0 + 0.5 * dt, P)
+        for j in range(10):
+            ye[j] = y[j]
+        for j in range(5):
+            ye[5 + j] = y[5 + j] + 0.5 * dt * acc_prev[j]
+        for j in range(12):
+            ye[10 + j] = y[10 + j]
+            ye[22 + j] = y[22 + j] + 0.5 * dt * acc_prev[5 + j]
+        contact_forces(ye, P, LEG, TER, mode, anchor, sdir, True, foot, rot)
         if rec_every > 0 and step % rec_every == 0:
             for j in range(N_STATE):
                 rec_y[n_rec, j] = y[j]
@@ -112,7 +108,9 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every,
             rec_u[n_rec, 0] = ua
             rec_u[n_rec, 1] = ub
             n_rec += 1
-        accelerations(y, P, LEG, ua, ub, foot, acc)
+        accelerations(ye, P, LEG, ua, ub, foot, rot, acc)
+        for j in range(17):
+            acc_prev[j] = acc[j]
         for j in range(5):
             y[5 + j] += acc[j] * dt
         for j in range(12):
@@ -136,12 +134,14 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every,
             if m_hi > m_end:
                 m_hi = m_end
             for m in range(m_lo, m_hi + 1):
-                w = (m - c_prev) / (c - c_prev)
                 b = m % n_phase
+                if b != 0 and not want_phase:
+                    continue
+                w = (m - c_prev) / (c - c_prev)
                 if b == 0:
                     tm = ton + m / (freq * n_phase) - t_ref
-                    xm = prev_x + w * (y[0] - prev_x)
-                    ym = prev_y + w * (y[1] - prev_y)
+                    xm = y_prev[0] + w * (y[0] - y_prev[0])
+                    ym = y_prev[1] + w * (y[1] - y_prev[1])
                     s_n += 1.0
                     s_t += tm
                     s_tt += tm * tm
@@ -149,14 +149,26 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every,
                     s_tx += tm * xm
                     s_y += ym
                     s_ty += tm * ym
-                if m < m_end:
+                if want_phase and m < m_end:
                     fcnt[b] += 1.0
                     for i in range(6):
-                        for k in range(N_MEAS):
-                            cur = _measure(y, LEG, i, k)
-                            v = prev_meas[i, k] + w * (cur - prev_meas[i, k])
-                            fsum[k, i, b] += v
-                            fsq[k, i, b] += v * v
+                        j = 10 + 2 * i
+                        qv = y_prev[j] + w * (y[j] - y_prev[j])
+                        qh = y_prev[j + 1] + w * (y[j + 1] - y_prev[j + 1])
+                        qdv = y_prev[j + 12] + w * (y[j + 12] - y_prev[j + 12])
+                        qdh = y_prev[j + 13] + w * (y[j + 13] - y_prev[j + 13])
+                        mz = qv * LEG[i, 8] + qh * LEG[i, 11]
+                        mx = qv * LEG[i, 6] + qh * LEG[i, 9]
+                        mvz = qdv * LEG[i, 8] + qdh * LEG[i, 11]
+                        mvx = qdv * LEG[i, 6] + qdh * LEG[i, 9]
+                        fsum[b, i, 0] += mz
+                        fsum[b, i, 1] += mx
+                        fsum[b, i, 2] += mvz
+                        fsum[b, i, 3] += mvx
+                        fsq[b, i, 0] += mz * mz
+                        fsq[b, i, 1] += mx * mx
+                        fsq[b, i, 2] += mvz * mvz
+                        fsq[b, i, 3] += mvx * mvx
         if c >= m_start and c_prev < m_end:
             n_win += 1
             nc = 0
@@ -167,11 +179,8 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every,
             z_acc += y[2]
             roll_acc += y[3]
             pitch_acc += y[4]
-        for i in range(6):
-            for k in range(N_MEAS):
-                prev_meas[i, k] = _measure(y, LEG, i, k)
-        prev_x = y[0]
-        prev_y = y[1]
+        for j in range(N_STATE):
+            y_prev[j] = y[j]
         c_prev = c
     den = s_n * s_tt - s_t * s_t
     if status == 0 and s_n >= 3 and den > 0:
@@ -193,7 +202,7 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every,
 
 
 @njit(parallel=True, cache=True)
-def run_batch(P, LEG, TER, Y0, n_steps, m_start, m_end, n_phase, out, fsum, fsq, fcnt):
+def run_batch(P, LEG, TER, Y0, n_steps, m_start, m_end, n_phase, want_phase, out, fsum, fsq, fcnt):
     """All robots in parallel (one thread per robot at a time), no trajectory recording."""
     n = P.shape[0]
     dummy_y = np.zeros((1, N_STATE))
@@ -201,5 +210,5 @@ def run_batch(P, LEG, TER, Y0, n_steps, m_start, m_end, n_phase, out, fsum, fsq,
     dummy_m = np.zeros((1, 6), dtype=np.int8)
     dummy_u = np.zeros((1, 2))
     for r in prange(n):
-        run_one(P[r], LEG[r], TER[r], Y0[r], n_steps[r], m_start[r], m_end[r], n_phase, 0,
+        run_one(P[r], LEG[r], TER[r], Y0[r], n_steps[r], m_start[r], m_end[r], n_phase, 0, want_phase,
                 out[r], fsum[r], fsq[r], fcnt[r], dummy_y, dummy_f, dummy_m, dummy_u)

@@ -32,8 +32,8 @@ class SimSettings:
     transient_s: float = 0.25
     window_s: float = 0.5
     dt_s: float | None = None
-    steps_per_period: float = 25.0
-    dt_max_s: float = 2e-5
+    steps_per_period: float = 40.0
+    dt_max_s: float = 1e-5
     n_phase: int = 36
 
     def __post_init__(self):
@@ -185,17 +185,21 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
     n = len(robots)
     tl = timeline(freq, dt, s)
     out = np.zeros((n, fast.N_OUT))
-    fsum = np.zeros((n, fast.N_MEAS, 6, s.n_phase))
+    fsum = np.zeros((n, s.n_phase, 6, fast.N_MEAS))
     fsq = np.zeros_like(fsum)
     fcnt = np.zeros((n, s.n_phase))
-    fast.run_batch(P, LEG, TER, Y0, tl.n_steps, tl.m_start, tl.m_end, int(s.n_phase), out, fsum, fsq, fcnt)
+    fast.run_batch(P, LEG, TER, Y0, tl.n_steps, tl.m_start, tl.m_end, int(s.n_phase), bool(return_details),
+                   out, fsum, fsq, fcnt)
     _check_finite(robots, freq, duty, out)
     speed = out[:, fast.O_SPEED_X] * 1e3
     if not return_details:
         return speed
-    cnt = fcnt[:, None, None, :]
+    cnt = fcnt[:, :, None, None]
     mean = fsum / cnt
     var = np.maximum(fsq / cnt - mean**2, 0.0)
+    # -> [robot, measure, leg, phase]
+    mean = np.ascontiguousarray(mean.transpose(0, 3, 2, 1))
+    var = np.ascontiguousarray(var.transpose(0, 3, 2, 1))
     return SpeedDetails(
         speed_mm_s=speed,
         lateral_speed_mm_s=out[:, fast.O_SPEED_Y] * 1e3,
@@ -264,7 +268,7 @@ def simulate(robot: Robot, frequency_hz: float, duty_cycle: float, *, settings: 
     if n_rec > 5_000_000:
         raise ValueError(f"record_every={record_every} would store {n_rec} samples; use a larger value")
     out = np.zeros(fast.N_OUT)
-    fsum = np.zeros((fast.N_MEAS, 6, s.n_phase))
+    fsum = np.zeros((s.n_phase, 6, fast.N_MEAS))
     fsq = np.zeros_like(fsum)
     fcnt = np.zeros(s.n_phase)
     rec_y = np.zeros((n_rec, N_STATE))
@@ -272,7 +276,7 @@ def simulate(robot: Robot, frequency_hz: float, duty_cycle: float, *, settings: 
     rec_m = np.zeros((n_rec, 6), dtype=np.int8)
     rec_u = np.zeros((n_rec, 2))
     got = fast.run_one(P[0], LEG[0], TER[0], Y0[0], n_steps, int(tl.m_start[0]), int(tl.m_end[0]),
-                       int(s.n_phase), int(record_every), out, fsum, fsq, fcnt, rec_y, rec_f, rec_m, rec_u)
+                       int(s.n_phase), int(record_every), True, out, fsum, fsq, fcnt, rec_y, rec_f, rec_m, rec_u)
     _check_finite(robots, freq, duty, out[None, :], what="simulate")
     t = np.arange(got) * record_every * dt[0]
     rec_y, rec_f, rec_m, rec_u = rec_y[:got], rec_f[:got], rec_m[:got], rec_u[:got]

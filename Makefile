@@ -1,0 +1,138 @@
+# hexswarm -- build / reproduce / test entry points.  GNU make >= 4.
+#
+#   make help        list the targets below (parsed from the `## ` comments)
+#
+# Everything runs inside a project-local virtualenv ($(VENV)) that is created
+# on demand from pyproject.toml, so a fresh clone only needs python3 + PyPI.
+
+PYTHON ?= python3
+VENV = .venv
+BIN = $(VENV)/bin
+
+SHELL := bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DEFAULT_GOAL := help
+.DELETE_ON_ERROR:
+MAKEFLAGS += --no-builtin-rules
+
+STAMP := $(VENV)/.installed
+
+# Prefer the venv's Jupyter data dirs (kernelspecs) over ~/.local/share/jupyter,
+# so `-k python3` always means "the venv's ipykernel" (see tools/check_kernel.py).
+export JUPYTER_PREFER_ENV_PATH := 1
+
+# Matplotlib backends:
+#  * unit tests (pytest tests/): Agg -- headless, no display needed.
+#  * kernels started by papermill / nbval: the ipykernel *inline* backend.  It
+#    is headless too, but unlike Agg it embeds figures in the executed
+#    notebook (with MPLBACKEND=Agg in a kernel, plt.show() emits nothing and
+#    the executed notebooks / HTML exports would carry no figures).  We set it
+#    explicitly so an MPLBACKEND inherited from the caller's shell cannot leak
+#    into the kernels.
+TEST_ENV   := MPLBACKEND=Agg
+KERNEL_ENV := MPLBACKEND=module://matplotlib_inline.backend_inline
+
+PAPERMILL_OPTS ?=
+PYTEST_OPTS ?=
+
+# ---------------------------------------------------------------------------
+# Notebooks: discovered by glob, executed in lexical (= NN_) order.
+NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
+EXECUTED  := $(patsubst notebooks/%.ipynb,build/notebooks/%.ipynb,$(NOTEBOOKS))
+HTML      := $(patsubst notebooks/%.ipynb,build/html/%.html,$(NOTEBOOKS))
+
+# Library sources: any change re-executes the notebooks.  (A deleted file does
+# not bump the stamp; `make clean` if you only removed modules.)
+SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml' \) 2>/dev/null) \
+                    $(wildcard data/*.toml))
+SRC_STAMP := build/.hexlib-src.stamp
+
+# ---------------------------------------------------------------------------
+.PHONY: help venv reproduce publish test bench lab clean
+
+help: ## Show this help
+	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
+	@echo
+	@grep -hE '^[A-Za-z0-9_.-]+:.*## ' $(MAKEFILE_LIST) \
+	  | awk 'BEGIN {FS = ":.*## "}; {printf "  %-12s %s\n", $$1, $$2}'
+
+# ---------------------------------------------------------------------------
+# Virtualenv.  Re-installed whenever pyproject.toml changes.
+# papermill -k python3 / nbval must start the venv's interpreter.  ipykernel
+# ships a venv-local kernelspec that does (argv "python" is replaced by the
+# launching interpreter); tools/check_kernel.py verifies it, and only if
+# something shadows it is a kernelspec installed -- with --sys-prefix, i.e.
+# inside $(VENV), nothing is registered globally.
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --upgrade pip
+	$(BIN)/python -m pip install -e '.[dev]'
+	$(BIN)/python tools/check_kernel.py python3 \
+	  || { $(BIN)/python -m ipykernel install --sys-prefix --name python3 \
+	       && $(BIN)/python tools/check_kernel.py python3; }
+	touch $@
+
+venv: $(STAMP) ## Create/update the virtualenv in .venv (pip install -e '.[dev]')
+
+# ---------------------------------------------------------------------------
+# Reproduction: execute every notebook with papermill, export HTML, write index.
+$(SRC_STAMP): $(SRC_FILES)
+	@mkdir -p $(@D)
+	touch $@
+
+# Execute one notebook.  The kernel's working directory is notebooks/, so the
+# notebooks write ../figures/*.{png,pdf} and ../data/results/*.csv themselves.
+# On failure the partial output is kept as build/notebooks/NN_x.FAILED.ipynb.
+build/notebooks/%.ipynb: notebooks/%.ipynb $(SRC_STAMP) | $(STAMP)
+	@mkdir -p $(@D) figures data/results
+	$(KERNEL_ENV) $(BIN)/papermill -k python3 --cwd notebooks $(PAPERMILL_OPTS) $< $@ \
+	  || { mv -f $@ $(basename $@).FAILED.ipynb 2>/dev/null || true; \
+	       echo "papermill failed on $< (partial output: $(basename $@).FAILED.ipynb)" >&2; \
+	       exit 1; }
+	@rm -f $(basename $@).FAILED.ipynb
+
+# Chain: each executed notebook also depends on the previous one's executed
+# output, so they run strictly in order and NN_x may read CSVs written by
+# earlier notebooks (also under `make -j`).
+_prev :=
+$(foreach nb,$(EXECUTED),$(if $(_prev),$(eval $(nb): $(_prev)))$(eval _prev := $(nb)))
+
+build/html/%.html: build/notebooks/%.ipynb | $(STAMP)
+	@mkdir -p $(@D)
+	$(BIN)/jupyter nbconvert --to html --output-dir $(@D) $<
+
+reproduce: $(EXECUTED) $(HTML) | $(STAMP) ## Execute all notebooks/NN_*.ipynb in order -> build/notebooks, build/html/index.html
+	@mkdir -p build/html
+	@if [ -z "$(NOTEBOOKS)" ]; then echo "reproduce: no notebooks matching notebooks/[0-9][0-9]_*.ipynb yet"; fi
+	$(BIN)/python tools/make_index.py --html-dir build/html --notebook-dir build/notebooks --fallback-dir notebooks
+
+# Deliberate: the committed notebooks carry their outputs (figures, tables),
+# so they can be read on GitHub without running anything.  `cp -p` keeps the
+# build outputs' mtimes, so this does not make `reproduce` stale again.
+publish: $(EXECUTED) ## Copy executed notebooks from build/notebooks over notebooks/ (deliberately commits outputs)
+	@if [ -z "$(EXECUTED)" ]; then echo "publish: nothing to publish (no notebooks)"; fi
+	@for nb in $(EXECUTED); do echo "cp -p $$nb notebooks/"; cp -p "$$nb" notebooks/; done
+
+# ---------------------------------------------------------------------------
+# Tests.  pytest exit status 5 ("no tests collected") is not a failure while
+# the test suite is still being written; any other non-zero status is.
+test: $(STAMP) ## Run unit tests (tests/), then nbval --nbval-lax on notebooks/NN_*.ipynb
+	rc=0; $(TEST_ENV) $(BIN)/python -m pytest -p no:cacheprovider $(PYTEST_OPTS) tests || rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "test: no tests collected in tests/"; \
+	elif [ $$rc -ne 0 ]; then exit $$rc; fi
+	@if [ -z "$(NOTEBOOKS)" ]; then \
+	  echo "test: no notebooks matching notebooks/[0-9][0-9]_*.ipynb -- skipping nbval"; \
+	else \
+	  echo "$(KERNEL_ENV) $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env --nbval-sanitize-with tools/nbval_sanitize.cfg $(NOTEBOOKS)"; \
+	  $(KERNEL_ENV) $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env \
+	    --nbval-sanitize-with tools/nbval_sanitize.cfg $(PYTEST_OPTS) $(NOTEBOOKS); \
+	fi
+
+bench: $(STAMP) ## Run the benchmarks (benchmarks/bench.py)
+	$(TEST_ENV) $(BIN)/python benchmarks/bench.py
+
+lab: $(STAMP) ## Start JupyterLab on notebooks/
+	$(BIN)/jupyter lab --notebook-dir=notebooks
+
+clean: ## Remove build/ (executed notebooks, HTML, stamps; keeps .venv)
+	rm -rf build

@@ -1,0 +1,49 @@
+"""Optimizers of robot actuation parameters over heterogeneous swarms.
+
+Every particle is a different robot with its own speed function, so the loops are
+written here explicitly (one iteration = one trial per robot):
+
+* :class:`IndividualAlgorithm` - eq. (1), per-robot finite differences;
+* :class:`PopulationAlgorithm` - eq. (2), finite differences against the swarm mean;
+* :class:`SimulatedAnnealing` - Sec. IV-A / eq. (4), Metropolis acceptance per robot;
+* :class:`ParticleSwarm` - eq. (5), Table I weights;
+* :class:`ClusteredParticleSwarm` - eqs. (6)-(7), hierarchical groups of at most
+  ``max_group`` robots plus a group-best attraction.
+
+All return a :class:`SwarmOptimizationResult`. The simulator is only imported when a
+:class:`RobotSwarmObjective` is evaluated.
+"""
+
+from .annealing import SimulatedAnnealing
+from .clustering import canonical_labels, cluster_with_max_group, weighted_coordinates
+from .cpso import ClusteredParticleSwarm
+from .individual import IndividualAlgorithm
+from .objective import Evaluation, RobotSwarmObjective, SwarmObjective, as_objective, foot_height_feature
+from .population import PopulationAlgorithm
+from .pso import ParticleSwarm
+from .result import HISTORY_COLUMNS, SwarmOptimizationResult
+from .space import SearchSpace, initial_positions
+from .synthetic import BumpSwarm, Sphere, TwoFamilySwarm
+
+__all__ = [
+    "BumpSwarm",
+    "ClusteredParticleSwarm",
+    "Evaluation",
+    "HISTORY_COLUMNS",
+    "IndividualAlgorithm",
+    "ParticleSwarm",
+    "PopulationAlgorithm",
+    "RobotSwarmObjective",
+    "SearchSpace",
+    "SimulatedAnnealing",
+    "Sphere",
+    "SwarmObjective",
+    "SwarmOptimizationResult",
+    "TwoFamilySwarm",
+    "as_objective",
+    "canonical_labels",
+    "cluster_with_max_group",
+    "foot_height_feature",
+    "initial_positions",
+    "weighted_coordinates",
+]

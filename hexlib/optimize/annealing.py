@@ -1,0 +1,151 @@
+"""Simulated Annealing (paper Sec. IV-A, eq. 4), run independently on every robot.
+
+Each robot keeps a current state ``d`` with measured speed ``v(d)``. At every step it
+tries a small random move ``d' = d + step_size * N(0, I)`` (unit coordinates, then the
+search space's boundary rule), measures ``v(d')`` and accepts the move if it is
+faster or, otherwise, with the Metropolis probability of eq. (4)::
+
+    P = exp((v(d') - v(d)) / T)
+
+Temperature units: speed differences are in mm/s, so ``T`` is in mm/s; the paper's
+defaults are ``T_i = 1``, ``T_f = 0.01`` and cooling factor ``0.9``.
+
+Temperature schedule. With cooling 0.9, going from 1 to 0.01 takes ~44 coolings while
+the paper runs a fixed budget of 100 trial steps. Two documented options:
+
+* ``schedule="per_step"`` (default): ``T <- max(T_f, cooling * T)`` after every trial
+  step, so step ``k >= 1`` decides at ``max(T_f, T_i * cooling**(k - 1))``: geometric
+  cooling that reaches ``T_f`` at step 45 and is held there (near-greedy search for
+  the rest of the budget);
+* ``schedule="on_accept"``: ``T`` is cooled (same clamp) only when the robot accepts a
+  move, following a literal reading of the paper's loop (which advances ``k`` only on
+  acceptance); with ~20 acceptances out of 100 steps it ends near ``0.9^20 = 0.12``.
+
+Budget. ``n_iterations`` (default ``n_steps = 100``) counts trials per robot,
+iteration 0 being the measurement of the start point, so there are
+``n_iterations - 1`` proposals. The history records, per step, the *proposed*
+(tried) parameters and their speed, ``accepted``, the ``temperature`` used for the
+decision and the chain's state after the decision (``current_*`` columns).
+Iteration 0 is marked accepted (it is the initial state).
+
+To anneal a single robot of a swarm (Fig. 9) use ``objective.subset([i])`` or pass
+a one-robot swarm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validation import check_choice, check_int, check_real
+from .base import BaseSwarmOptimizer, check_space, update_personal_best
+
+__all__ = ["SimulatedAnnealing"]
+
+
+class SimulatedAnnealing(BaseSwarmOptimizer):
+    """Metropolis annealing of each robot's actuation parameters.
+
+    Parameters
+    ----------
+    t_initial : float > 0
+        Starting temperature ``T_i`` (mm/s); default 1.
+    t_final : float, 0 < t_final <= t_initial
+        Final temperature ``T_f`` (mm/s), the floor of the schedule; default 0.01.
+    cooling : float in (0, 1)
+        Multiplicative cooling factor ``delta_T``; default 0.9.
+    n_steps : int >= 1
+        Default trial budget per robot (used when ``run`` gets no ``n_iterations``);
+        default 100.
+    step_size : float > 0
+        Standard deviation of the proposal step in unit coordinates (fraction of each
+        parameter's range); default 0.05.
+    schedule : {"per_step", "on_accept"}
+        When the temperature is cooled (see module docstring).
+    space : SearchSpace, optional
+    """
+
+    _extra_columns = (
+        "temperature",
+        "current_frequency_hz",
+        "current_duty_cycle",
+        "current_speed_mm_s",
+    )
+
+    def __init__(
+        self,
+        t_initial=1.0,
+        t_final=0.01,
+        cooling=0.9,
+        n_steps=100,
+        step_size=0.05,
+        schedule="per_step",
+        space=None,
+    ):
+        self.t_initial = check_real(t_initial, "t_initial", low=0.0, low_open=True)
+        self.t_final = check_real(t_final, "t_final", low=0.0, high=self.t_initial, low_open=True)
+        self.cooling = check_real(cooling, "cooling", low=0.0, high=1.0, low_open=True, high_open=True)
+        self.n_steps = check_int(n_steps, "n_steps", low=1)
+        self.step_size = check_real(step_size, "step_size", low=0.0, low_open=True)
+        self.schedule = check_choice(schedule, "schedule", ("per_step", "on_accept"))
+        self.space = check_space(space)
+
+    def _default_n_iterations(self):
+        return self.n_steps
+
+    def temperatures(self, n_iterations=None):
+        """Temperature recorded at each iteration under ``schedule="per_step"``.
+
+        Iteration 0 (start point, no decision) and step 1 both use ``t_initial``; step
+        ``k >= 1`` decides at ``max(t_final, t_initial * cooling**(k - 1))``.
+        """
+        n = self.n_steps if n_iterations is None else check_int(n_iterations, "n_iterations", low=1)
+        k = np.maximum(np.arange(n) - 1, 0)
+        return np.maximum(self.t_final, self.t_initial * self.cooling**k)
+
+    def _run(self, objective, n_iterations, rng, x0, history, bar):
+        space = self.space
+        n = objective.n_robots
+        active = space.active
+        x = x0
+        v = self._evaluate(objective, x, rng).speed_mm_s
+        best_v, best_x = v.copy(), x.copy()
+        temp = np.full(n, self.t_initial)
+        n_accepted = np.zeros(n, dtype=int)
+        history.record(
+            0, x, v, best_v, best_x, accepted=np.ones(n, bool), temperature=temp,
+            current_frequency_hz=x[:, 0], current_duty_cycle=x[:, 1], current_speed_mm_s=v,
+        )
+        bar.update()
+        for k in range(1, n_iterations):
+            u = space.to_unit(x)
+            u_try = u + np.where(active, self.step_size * rng.standard_normal((n, 2)), 0.0)
+            u_try, _ = space.enforce_unit(u_try)
+            x_try = space.enforce(space.from_unit(u_try))
+            v_try = self._evaluate(objective, x_try, rng).speed_mm_s
+            delta = v_try - v
+            p_accept = np.exp(np.minimum(delta, 0.0) / temp)
+            accept = (delta > 0) | (rng.random(n) < p_accept)
+            used_temp = temp.copy()
+            x = np.where(accept[:, None], x_try, x)
+            v = np.where(accept, v_try, v)
+            n_accepted += accept
+            best_v, best_x = update_personal_best(best_v, best_x, v_try, x_try)
+            history.record(
+                k, x_try, v_try, best_v, best_x, accepted=accept, temperature=used_temp,
+                current_frequency_hz=x[:, 0], current_duty_cycle=x[:, 1], current_speed_mm_s=v,
+            )
+            if self.schedule == "per_step":
+                temp = np.maximum(self.t_final, temp * self.cooling)
+            else:
+                temp = np.where(accept, np.maximum(self.t_final, temp * self.cooling), temp)
+            bar.update()
+        return {
+            "best_params": best_x,
+            "best_speed": best_v,
+            "extra": {
+                "final_params": x,
+                "final_speed_mm_s": v,
+                "n_accepted": n_accepted,
+                "final_temperature": temp,
+            },
+        }

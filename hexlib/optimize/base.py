@@ -1,0 +1,220 @@
+"""Shared scaffolding of the swarm optimizers: configuration, run loop, history, progress.
+
+Conventions common to every optimizer
+-------------------------------------
+* Configuration goes to the constructor and is validated there (``ValueError``
+  naming the parameter and its valid range); :meth:`get_params` returns it.
+* ``run(swarm, n_iterations, rng=..., init=None, progress="auto")``: ``swarm`` is a
+  :class:`~hexlib.optimize.objective.SwarmObjective` or a sequence of
+  ``hexlib.params.Robot``; ``rng`` must be a ``numpy.random.Generator`` and is the
+  only source of randomness (same seed, same result).
+* One iteration = one trial per robot. Iteration 0 evaluates the initial positions,
+  so a run of ``n_iterations`` costs exactly ``n_iterations * n_robots`` trials.
+* ``init`` is an (n, 2) array of physical (frequency_hz, duty_cycle), e.g. from
+  :func:`~hexlib.optimize.space.initial_positions`, or a previous result (its
+  iteration-0 positions), so runs can share their starting point. Without it the
+  starts are drawn uniformly in the search space from ``rng``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import time
+
+import numpy as np
+import pandas as pd
+
+from ._validation import check_generator, check_int, check_progress
+from .objective import SwarmObjective, as_objective
+from .result import HISTORY_COLUMNS, SwarmOptimizationResult
+from .space import SearchSpace
+
+__all__ = ["BaseSwarmOptimizer"]
+
+#: with ``progress="auto"`` a bar is shown when the remaining iterations are predicted
+#: (from the duration of the latest one, from iteration 2 on) to last longer (s)
+AUTO_PROGRESS_SECONDS = 5.0
+
+
+def check_space(space):
+    if space is None:
+        return SearchSpace()
+    if not isinstance(space, SearchSpace):
+        raise ValueError(f"space must be a SearchSpace or None; got {type(space).__name__}")
+    return space
+
+
+class _Progress:
+    """tqdm bar over iterations; ``"auto"`` starts it only when the run looks long."""
+
+    def __init__(self, mode, total, desc):
+        self.mode, self.total, self.desc = mode, total, desc
+        self.bar = None
+        self.done = 0
+        self.t_last = time.perf_counter()
+        if mode is True:
+            self._start()
+
+    def _start(self):
+        from tqdm.auto import tqdm
+
+        self.bar = tqdm(total=self.total, desc=self.desc, unit="it", initial=self.done)
+
+    def update(self):
+        self.done += 1
+        now = time.perf_counter()
+        if self.bar is not None:
+            self.bar.update(1)
+        elif self.mode == "auto" and 2 <= self.done < self.total:
+            # predict from the latest iteration: the first one carries one-off costs
+            # (lazy imports, JIT compilation) that would make every run look long
+            per_it = now - self.t_last
+            if per_it * (self.total - self.done) > AUTO_PROGRESS_SECONDS:
+                self._start()
+        self.t_last = now
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+class _History:
+    """Collects per-iteration arrays and builds the tidy history DataFrame."""
+
+    def __init__(self, n_robots, extra_columns=()):
+        self.n = n_robots
+        self.rows = []
+        self.extra_columns = tuple(extra_columns)
+
+    def record(self, iteration, x, speed, best_speed, best_x, group=None, accepted=None, **extra):
+        n = self.n
+        row = {
+            "iteration": np.full(n, iteration, dtype=np.int64),
+            "robot": np.arange(n, dtype=np.int64),
+            "frequency_hz": np.array(x[:, 0], dtype=float),
+            "duty_cycle": np.array(x[:, 1], dtype=float),
+            "speed_mm_s": np.array(speed, dtype=float),
+            "best_speed_mm_s": np.array(best_speed, dtype=float),
+            "best_frequency_hz": np.array(best_x[:, 0], dtype=float),
+            "best_duty_cycle": np.array(best_x[:, 1], dtype=float),
+            "group": (np.full(n, -1, dtype=np.int64) if group is None else np.asarray(group, dtype=np.int64)),
+            "accepted": None if accepted is None else np.asarray(accepted, dtype=bool),
+        }
+        for key in self.extra_columns:
+            row[key] = np.broadcast_to(np.asarray(extra[key], dtype=float), (n,)).copy()
+        self.rows.append(row)
+
+    def frame(self) -> pd.DataFrame:
+        cols = {}
+        for key in HISTORY_COLUMNS + self.extra_columns:
+            if key == "accepted":
+                values = np.concatenate(
+                    [np.zeros(self.n, bool) if r[key] is None else r[key] for r in self.rows]
+                )
+                missing = np.concatenate([np.full(self.n, r[key] is None) for r in self.rows])
+                cols[key] = pd.arrays.BooleanArray(values, missing)
+            else:
+                cols[key] = np.concatenate([r[key] for r in self.rows])
+        return pd.DataFrame(cols)
+
+
+class BaseSwarmOptimizer:
+    """Base class; subclasses implement :meth:`_run`."""
+
+    #: columns appended to the history by this algorithm
+    _extra_columns: tuple = ()
+
+    # ----------------------------------------------------------------- config
+    @classmethod
+    def _param_names(cls):
+        sig = inspect.signature(cls.__init__)
+        return [p for p in sig.parameters if p != "self"]
+
+    def get_params(self) -> dict:
+        """Constructor parameters (scikit-learn style)."""
+        return {name: getattr(self, name) for name in self._param_names()}
+
+    def __repr__(self):
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"{type(self).__name__}({args})"
+
+    # ----------------------------------------------------------------- helpers
+    def _default_n_iterations(self):
+        return None
+
+    def _prepare_objective(self, swarm) -> SwarmObjective:
+        return as_objective(swarm)
+
+    def _initial(self, init, n, rng):
+        if init is None:
+            return self.space.sample(n, rng)
+        if isinstance(init, SwarmOptimizationResult):
+            init = init.initial_positions()
+        return self.space.validate_positions(init, n=n, name="init")
+
+    # ----------------------------------------------------------------- run
+    def run(self, swarm, n_iterations=None, rng=None, init=None, progress="auto") -> SwarmOptimizationResult:
+        """Optimise every robot of ``swarm`` for ``n_iterations`` trials each.
+
+        Parameters
+        ----------
+        swarm : SwarmObjective or sequence of hexlib.params.Robot
+        n_iterations : int >= 1
+            Trials per robot, iteration 0 (initial positions) included.
+        rng : numpy.random.Generator
+            Single source of randomness (initial positions, algorithm draws,
+            observation noise).
+        init : (n, 2) array or SwarmOptimizationResult, optional
+            Shared initial positions (physical units).
+        progress : bool or "auto"
+            tqdm bar over iterations. ``"auto"`` (default) starts one only when the
+            run is predicted, from the iterations done so far, to take more than
+            ``AUTO_PROGRESS_SECONDS`` (5 s); ``False`` never shows one.
+        """
+        if n_iterations is None:
+            n_iterations = self._default_n_iterations()
+        n_iterations = check_int(n_iterations, "n_iterations", low=1)
+        check_generator(rng)
+        progress = check_progress(progress)
+        objective = self._prepare_objective(swarm)
+        n = objective.n_robots
+        x0 = self._initial(init, n, rng)
+        history = _History(n, self._extra_columns)
+        start_count = objective.count
+        bar = _Progress(progress, n_iterations, type(self).__name__)
+        t0 = time.perf_counter()
+        try:
+            out = self._run(objective, n_iterations, rng, x0, history, bar)
+        finally:
+            bar.close()
+        wall = time.perf_counter() - t0
+        return SwarmOptimizationResult(
+            algorithm=type(self).__name__,
+            config=self.get_params(),
+            history=history.frame(),
+            best_params_=out["best_params"],
+            best_speed_mm_s_=out["best_speed"],
+            n_trials_=int(objective.count - start_count),
+            n_iterations=n_iterations,
+            space=self.space,
+            groups_=out.get("groups"),
+            clustering_=out.get("clustering"),
+            wall_time_s=wall,
+            extra=out.get("extra", {}),
+        )
+
+    def _run(self, objective, n_iterations, rng, x0, history, bar):  # pragma: no cover
+        raise NotImplementedError
+
+    # ----------------------------------------------------------------- utils
+    @staticmethod
+    def _evaluate(objective, x, rng, need_feature=False):
+        return objective.evaluate(x[:, 0], x[:, 1], rng=rng, need_feature=need_feature)
+
+
+def update_personal_best(best_speed, best_x, speed, x):
+    """Keep the best (strictly faster) trial per robot; returns new arrays."""
+    improved = speed > best_speed
+    best_speed = np.where(improved, speed, best_speed)
+    best_x = np.where(improved[:, None], x, best_x)
+    return best_speed, best_x

@@ -1,0 +1,177 @@
+"""Clustered Particle Swarm Optimisation (paper eqs. 6-7).
+
+At the first iteration the robots are grouped by hierarchical clustering on their
+normalised measured speed and one normalised on-board sensing feature (distance of
+eq. 6, see :mod:`hexlib.optimize.clustering`), with at most ``max_group`` robots per
+group. The PSO update of :mod:`hexlib.optimize.pso` then gains a group term (eq. 7,
+same reading: attraction towards the *parameters* of the group's best speed)::
+
+    vel_i <- w_inertia vel_i + w_swarm r1 (g - x_i) + w_self r2 (p_i - x_i)
+             + w_group r3 (b_G(i) - x_i)
+
+where ``b_G(i)`` is the personal-best position of the fastest member (by personal
+best speed) of robot ``i``'s group; ``r3`` is drawn like ``r1, r2`` (per robot, per
+dimension, unit coordinates).
+
+Re-clustering (the paper's future-work variant): with ``recluster_every = k`` the
+swarm is clustered again on the measurements of every iteration that is a multiple
+of ``k``; personal bests are kept, group bests are recomputed from the new members.
+
+Sensing feature. With a :class:`~hexlib.optimize.objective.SwarmObjective` the
+objective's own feature is used. When ``run`` receives plain ``hexlib`` robots they
+are wrapped with ``feature`` (default: ``"foot_height"`` =
+``hexlib.sensing.FootHeightFeature(leg=0, phase_deg=90.0)``, the average foot height
+relative to the body at that drive phase over the measured cycles). The feature is
+only requested at clustering iterations.
+
+Defaults are Table I: ``w_swarm = 0.4``, ``w_self = 0.2``, ``w_inertia = 0.1``,
+``w_sp = 1``, ``w_ss = 1``, ``w_group = 0.8``, ``max_group = 10``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ._validation import check_choice, check_int, check_real
+from .clustering import LINKAGES, NORMALIZATIONS, cluster_with_max_group
+from .objective import SwarmObjective, as_objective
+from .pso import ParticleSwarm
+
+__all__ = ["ClusteredParticleSwarm"]
+
+
+class ClusteredParticleSwarm(ParticleSwarm):
+    """PSO with an extra attraction to the best parameters of each robot's cluster.
+
+    Parameters
+    ----------
+    w_swarm, w_self, w_inertia, v_max, space
+        As for :class:`~hexlib.optimize.pso.ParticleSwarm`.
+    w_group : float >= 0
+        Weight of the group-best attraction (``w_g``, Table I: 0.8).
+    w_sp, w_ss : float >= 0
+        Weights of normalised speed and sensing feature in eq. (6).
+    max_group : int >= 1
+        Maximum robots per group (Table I: 10).
+    recluster_every : int >= 1 or None
+        Re-cluster every this many iterations; None = only at iteration 0 (paper).
+    linkage, n_clusters, distance_threshold, normalize
+        Passed to :func:`~hexlib.optimize.clustering.cluster_with_max_group`.
+    feature : None, "foot_height" or callable
+        Feature used when ``run`` wraps plain robots (None means "foot_height").
+        Must be None when the swarm is already a SwarmObjective (configure the
+        feature on the objective instead).
+    """
+
+    def __init__(
+        self,
+        w_swarm=0.4,
+        w_self=0.2,
+        w_inertia=0.1,
+        w_group=0.8,
+        w_sp=1.0,
+        w_ss=1.0,
+        max_group=10,
+        recluster_every=None,
+        linkage="ward",
+        n_clusters="auto",
+        distance_threshold=None,
+        normalize="minmax",
+        feature=None,
+        v_max=None,
+        space=None,
+    ):
+        super().__init__(w_swarm=w_swarm, w_self=w_self, w_inertia=w_inertia, v_max=v_max, space=space)
+        self.w_group = check_real(w_group, "w_group", low=0.0)
+        self.w_sp = check_real(w_sp, "w_sp", low=0.0)
+        self.w_ss = check_real(w_ss, "w_ss", low=0.0)
+        if self.w_sp == 0 and self.w_ss == 0:
+            raise ValueError("w_sp and w_ss must not both be 0 (eq. 6 distance would vanish)")
+        self.max_group = check_int(max_group, "max_group", low=1)
+        self.recluster_every = None if recluster_every is None else check_int(recluster_every, "recluster_every", low=1)
+        self.linkage = check_choice(linkage, "linkage", LINKAGES)
+        if n_clusters not in (None, "auto"):
+            n_clusters = check_int(n_clusters, "n_clusters", low=1)
+        self.n_clusters = n_clusters
+        if distance_threshold is not None:
+            distance_threshold = check_real(distance_threshold, "distance_threshold", low=0.0)
+            if n_clusters not in (None, "auto"):
+                raise ValueError("give either n_clusters or distance_threshold, not both")
+        self.distance_threshold = distance_threshold
+        self.normalize = check_choice(normalize, "normalize", NORMALIZATIONS)
+        if feature is not None and feature != "foot_height" and not callable(feature):
+            raise ValueError(f"feature must be None, 'foot_height' or a callable; got {feature!r}")
+        self.feature = feature
+
+    def _prepare_objective(self, swarm):
+        if isinstance(swarm, SwarmObjective):
+            if self.feature is not None:
+                raise ValueError(
+                    "feature is only used when run() wraps robots; set it on the SwarmObjective instead"
+                )
+            objective = swarm
+        else:
+            objective = as_objective(swarm, feature="foot_height" if self.feature is None else self.feature)
+        if not objective.has_feature:
+            raise ValueError(
+                f"ClusteredParticleSwarm needs a sensing feature but {type(objective).__name__} has none"
+            )
+        return objective
+
+    # hooks ------------------------------------------------------------------
+    def _is_cluster_iteration(self, iteration):
+        if iteration == 0:
+            return True
+        return self.recluster_every is not None and iteration % self.recluster_every == 0
+
+    def _needs_feature(self, iteration):
+        return self._is_cluster_iteration(iteration)
+
+    def _after_evaluation(self, state, iteration, ev, best_v, best_u):
+        if self._is_cluster_iteration(iteration):
+            details = cluster_with_max_group(
+                (ev.speed_mm_s, ev.feature),
+                w_speed=self.w_sp,
+                w_sensing=self.w_ss,
+                max_group=self.max_group,
+                linkage=self.linkage,
+                n_clusters=self.n_clusters,
+                distance_threshold=self.distance_threshold,
+                normalize=self.normalize,
+                return_details=True,
+            )
+            state["labels"] = details.labels
+            feat = np.asarray(ev.feature, dtype=float)
+            feat = feat[:, None] if feat.ndim == 1 else feat
+            n = ev.speed_mm_s.shape[0]
+            rec = {
+                "iteration": np.full(n, iteration, dtype=np.int64),
+                "robot": np.arange(n, dtype=np.int64),
+                "speed_mm_s": ev.speed_mm_s,
+            }
+            for j in range(feat.shape[1]):
+                suffix = "" if feat.shape[1] == 1 else f"_{j}"
+                rec[f"feature{suffix}"] = feat[:, j]
+            rec["speed_norm"] = details.normalized[:, 0]
+            for j in range(feat.shape[1]):
+                suffix = "" if feat.shape[1] == 1 else f"_{j}"
+                rec[f"feature_norm{suffix}"] = details.normalized[:, 1 + j]
+            rec["group"] = details.labels
+            state.setdefault("clusterings", []).append(pd.DataFrame(rec))
+        return state["labels"]
+
+    def _extra_attraction(self, state, rng, u, best_v, best_u):
+        labels = state["labels"]
+        leader = np.empty(labels.shape[0], dtype=np.int64)
+        for gid in np.unique(labels):
+            members = np.flatnonzero(labels == gid)
+            leader[members] = members[int(np.argmax(best_v[members]))]
+        r3 = rng.random(u.shape)
+        return self.w_group * r3 * (best_u[leader] - u)
+
+    def _finish(self, state):
+        return {
+            "groups": state["labels"].copy(),
+            "clustering": pd.concat(state["clusterings"], ignore_index=True),
+        }
