@@ -32,7 +32,8 @@ Transitions (applied by :func:`contact_forces` with ``apply_transitions``):
 * contact starts when g < 0 and -k_n g - c_n gdot > 0 (anchor placed under the foot, mode STICK);
   contact ends (mode AIR) when either fails.
 * STICK -> when |F_t| > mu_s F_n the force drops to the kinetic level along s = F_t / |F_t|; the anchor
-  moves so the spring alone carries mu_k F_n s.  If the sliding speed exceeds
+  moves so the spring alone carries mu_k F_n s (plus, in the fixed-step integrator, the overshoot of
+  the step modulo the saw-tooth height (mu_s - mu_k) F_n).  If the sliding speed exceeds
   v_slip = (mu_s - mu_k) F_n / c_t the foot enters SLIP (s = -v_t / |v_t|), otherwise it stays in
   STICK with the moved anchor (a micro-slip).
 * SLIP -> STICK once |v_t| <= v_slip, with the anchor placed so the spring carries the last slip force.
@@ -214,11 +215,22 @@ def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_o
                     fx = muk * fn * sx
                     fy = muk * fn * sy
                 else:
-                    # micro-slip: anchor jumps so the spring carries the kinetic force
-                    anchor[i, 0] = px + muk * fn * sx / kt
-                    anchor[i, 1] = py + muk * fn * sy / kt
-                    fx = muk * fn * sx - ctn * pvx
-                    fy = muk * fn * sy - ctn * pvy
+                    # micro-slip: the force drops to the kinetic level and builds up again.  A step
+                    # may span several such saw-tooth cycles: carry the overshoot past mu_s F_n modulo
+                    # the saw-tooth height into the new spring force, which is what the continuous
+                    # law gives for a constant foot speed over the step (at an exact event the
+                    # overshoot is 0 and this is the plain reset).
+                    dfs = (mus - muk) * fn
+                    over = ftr - mus * fn
+                    if dfs > 0.0:
+                        over = over - dfs * math.floor(over / dfs)
+                    else:
+                        over = 0.0
+                    fs = muk * fn + over
+                    anchor[i, 0] = px + fs * sx / kt
+                    anchor[i, 1] = py + fs * sy / kt
+                    fx = fs * sx - ctn * pvx
+                    fy = fs * sy - ctn * pvy
         elif m == SLIP:
             if vt > 0.0:
                 sdir[i, 0] = -pvx / vt

@@ -179,9 +179,13 @@ def reference_walking_speed(robot: Robot, frequency_hz: float, duty_cycle: float
                             te, ye = sol.t_events[i][0], sol.y_events[i][0]
                 # step just past the switching point with the old modes, then switch
                 tn = min(te + nudge_s, b)
-                if tn > te:
-                    nud = solve_ivp(hy.rhs, (te, tn), ye, method="RK45", rtol=1e-10, atol=1e-14)
-                    ye = nud.y[:, -1]
+                if tn > te:  # one classical RK4 step of nudge_s (~1e-9 s): error far below the tolerances
+                    h = tn - te
+                    k1 = hy.rhs(te, ye)
+                    k2 = hy.rhs(te + h / 2, ye + h / 2 * k1)
+                    k3 = hy.rhs(te + h / 2, ye + h / 2 * k2)
+                    k4 = hy.rhs(tn, ye + h * k3)
+                    ye = ye + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
                 hy.transition(ye)
                 for _ in range(3):  # cascades (e.g. touchdown straight into slip) settle in one or two passes
                     if np.all(hy.guards(ye) <= 0):
