@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import tomllib
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -31,7 +32,9 @@ N_LEGS = 6
 
 
 def _check(name: str, value: float, lo: float, hi: float, *, lo_open=False, hi_open=False) -> None:
-    """Raise ValueError unless ``value`` is finite and inside the stated interval."""
+    """Raise ValueError unless ``value`` is a finite real number inside the stated interval."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name}={value!r} is invalid: expected a real number in [{lo:g}, {hi:g}]")
     v = float(value)
     ok = math.isfinite(v)
     if ok:

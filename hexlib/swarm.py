@@ -80,7 +80,9 @@ def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base:
         rough = float(_draw(pt["roughness_rms_m"], rng, diversity, nominal=t.roughness_rms_m))
         corr = float(_draw(pt["roughness_corr_m"], rng, diversity, nominal=t.roughness_corr_m))
         seed = int(rng.integers(0, 2**31 - 1))
-        if terrain:
+        if terrain and diversity == 0:
+            ter = t  # exact copy (10**log10(k) is not always k to the last bit)
+        elif terrain:
             ter = type(t)(normal_stiffness_n_m=10**logk, tangential_stiffness_n_m=10**logk, restitution=e,
                           mu_static=mu_s, mu_kinetic=ratio * mu_s, slope_rad=slope, roughness_rms_m=rough,
                           roughness_corr_m=corr, roughness_seed=seed)

@@ -104,13 +104,13 @@ def max_model_frequency_hz(robot: Robot, modes: LegModes | None = None) -> float
 
 
 def auto_time_step(robot: Robot, frequency_hz: float, steps_per_period: float = 40.0,
-                   dt_max_s: float = 1e-5, modes: LegModes | None = None) -> float:
+                   dt_max_s: float = 7.5e-6, modes: LegModes | None = None) -> float:
     """dt = min(dt_max, 1 / (steps_per_period * f_max)), f_max over model and drive frequencies."""
     f_max = max(max_model_frequency_hz(robot, modes), frequency_hz)
     return min(dt_max_s, 1.0 / (steps_per_period * f_max))
 
 
-def pack(robots, frequency_hz, duty_cycle, dt_s, settle_s, steps_per_period=40.0, dt_max_s=1e-5):
+def pack(robots, frequency_hz, duty_cycle, dt_s, settle_s, steps_per_period=40.0, dt_max_s=7.5e-6):
     """Arrays (P, LEG, TER, Y0, dt) for a batch of robots (frequency/duty per robot).
 
     ``dt_s`` is an array of time steps, or None for :func:`auto_time_step` per robot.

@@ -169,9 +169,15 @@ def first_mode_batch(ei, mass_per_length, length, tip_mass, bonded_to):
     L = np.broadcast_to(np.asarray(length, float), shape)
     mt = np.broadcast_to(np.asarray(tip_mass, float), shape)
     x2 = np.broadcast_to(np.asarray(bonded_to, float), shape)
+    for name, v, strict in (("ei", ei, True), ("mass_per_length", mpl, True), ("length", L, True),
+                            ("tip_mass", mt, False)):
+        bad = ~np.isfinite(v) | ((v <= 0) if strict else (v < 0))
+        if np.any(bad):
+            raise ValueError(f"{name} has invalid entries {v[bad][:5]}: valid range is "
+                             f"{'(0' if strict else '[0'}, inf)")
+    if np.any(~np.isfinite(x2)) or np.any(x2 <= 0) or np.any(x2 > L):
+        raise ValueError("bonded_to must lie in (0, length]")
     mu = mt / (mpl * L)
-    if not np.all(np.isfinite(mu)) or np.any(mu < 0) or np.any(ei <= 0):
-        raise ValueError("tip-mass ratio must be finite and >= 0 and EI > 0")
     lam = (3.0 / (mu + 33.0 / 140.0)) ** 0.25
     for _ in range(8):
         c, ch, s, sh = np.cos(lam), np.cosh(lam), np.sin(lam), np.sinh(lam)

@@ -33,7 +33,7 @@ class SimSettings:
     window_s: float = 0.5
     dt_s: float | None = None
     steps_per_period: float = 40.0
-    dt_max_s: float = 1e-5
+    dt_max_s: float = 7.5e-6
     n_phase: int = 36
 
     def __post_init__(self):
@@ -47,8 +47,9 @@ class SimSettings:
             raise ValueError(f"steps_per_period={self.steps_per_period!r}: valid range is [5, 10000]")
         if not (np.isfinite(self.dt_max_s) and 1e-8 <= self.dt_max_s <= 1e-4):
             raise ValueError(f"dt_max_s={self.dt_max_s!r}: valid range is [1e-08, 1e-04] s")
-        if int(self.n_phase) != self.n_phase or not 4 <= self.n_phase <= 360:
+        if isinstance(self.n_phase, bool) or int(self.n_phase) != self.n_phase or not 4 <= self.n_phase <= 360:
             raise ValueError(f"n_phase={self.n_phase!r}: must be an integer in [4, 360]")
+        object.__setattr__(self, "n_phase", int(self.n_phase))
 
 
 def _settings(settings, kwargs) -> SimSettings:
@@ -76,7 +77,10 @@ def _as_robots(robots) -> list:
 
 
 def _broadcast(name, value, n, lo, hi, lo_open=True, hi_open=False):
-    a = np.asarray(value, dtype=float)
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={value!r} is not numeric: expected a number or an array of numbers") from None
     if a.ndim == 0:
         a = np.full(n, float(a))
     elif a.shape != (n,):
@@ -263,6 +267,7 @@ def simulate(robot: Robot, frequency_hz: float, duty_cycle: float, *, settings: 
         record_every = max(1, int(round(record_dt_s / dt[0])))
     if int(record_every) != record_every or record_every < 1:
         raise ValueError(f"record_every={record_every!r} must be an integer >= 1")
+    record_every = int(record_every)
     n_steps = int(tl.n_steps[0])
     n_rec = (n_steps - 1) // record_every + 1
     if n_rec > 5_000_000:
