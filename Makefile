@@ -84,11 +84,13 @@ $(SRC_STAMP): $(SRC_FILES)
 # notebooks write ../figures/*.{png,pdf} and ../data/results/*.csv themselves.
 # On failure the partial output is kept as build/notebooks/NN_x.FAILED.ipynb.
 build/notebooks/%.ipynb: notebooks/%.ipynb $(SRC_STAMP) | $(STAMP)
-	@mkdir -p $(@D) figures data/results
+	@mkdir -p $(@D) figures data/results build/timings
+	@start=$$(date +%s); \
 	$(KERNEL_ENV) $(BIN)/papermill -k python3 --cwd notebooks $(PAPERMILL_OPTS) $< $@ \
 	  || { mv -f $@ $(basename $@).FAILED.ipynb 2>/dev/null || true; \
 	       echo "papermill failed on $< (partial output: $(basename $@).FAILED.ipynb)" >&2; \
-	       exit 1; }
+	       exit 1; }; \
+	echo "$*,$$(( $$(date +%s) - start ))" > build/timings/$*.csv
 	@rm -f $(basename $@).FAILED.ipynb
 
 # Chain: each executed notebook also depends on the previous one's executed
@@ -105,6 +107,7 @@ reproduce: $(EXECUTED) $(HTML) | $(STAMP) ## Execute all notebooks/NN_*.ipynb in
 	@mkdir -p build/html
 	@if [ -z "$(NOTEBOOKS)" ]; then echo "reproduce: no notebooks matching notebooks/[0-9][0-9]_*.ipynb yet"; fi
 	$(BIN)/python tools/make_index.py --html-dir build/html --notebook-dir build/notebooks --fallback-dir notebooks
+	$(BIN)/python tools/results_tables.py
 
 # Deliberate: the committed notebooks carry their outputs (figures, tables),
 # so they can be read on GitHub without running anything.  `cp -p` keeps the

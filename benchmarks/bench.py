@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import resource
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -82,6 +83,14 @@ def main():
               f"-> speed-up {speedup:.0f}x (target >= 100x); speeds ref {ref.speed_mm_s:.3f} vs fast {v_fast:.3f} mm/s")
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS {rss_mb:.0f} MB")
+    out = Path(__file__).resolve().parents[1] / "data" / "results" / "bench.csv"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "w") as fh:
+        fh.write("quantity,value,target\n")
+        fh.write(f"us_per_robot_step_1thread,{us_step:.4f},<= 1\n")
+        fh.write(f"batch200_s_{n_threads}threads,{t200:.3f},<= 2\n")
+        fh.write(f"speedup_vs_reference,{speedup:.1f},>= 100\n")
+        fh.write(f"robot_steps_batch200,{n_all},\n")
     print(f"bench: us_per_robot_step={us_step:.3f} batch200_s={t200:.2f} speedup_vs_reference={speedup:.0f}")
 
 

@@ -144,7 +144,7 @@ def _cos_sin(a):
 
 
 @njit(cache=True, inline="always")
-def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_out, rot):
+def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_out, rot, carry=False):
     """Foot positions and contact forces of the six feet; optionally apply the mode transitions.
 
     ``mode`` (int8[6]), ``anchor`` (float[6, 2]) and ``sdir`` (float[6, 2]) are the per-foot contact
@@ -221,11 +221,10 @@ def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_o
                     # law gives for a constant foot speed over the step (at an exact event the
                     # overshoot is 0 and this is the plain reset).
                     dfs = (mus - muk) * fn
-                    over = ftr - mus * fn
-                    if dfs > 0.0:
+                    over = 0.0
+                    if carry and dfs > 0.0:
+                        over = ftr - mus * fn
                         over = over - dfs * math.floor(over / dfs)
-                    else:
-                        over = 0.0
                     fs = muk * fn + over
                     anchor[i, 0] = px + fs * sx / kt
                     anchor[i, 1] = py + fs * sy / kt

@@ -97,7 +97,7 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_p
         for j in range(12):
             ye[10 + j] = y[10 + j]
             ye[22 + j] = y[22 + j] + 0.5 * dt * acc_prev[5 + j]
-        contact_forces(ye, P, LEG, TER, mode, anchor, sdir, True, foot, rot)
+        contact_forces(ye, P, LEG, TER, mode, anchor, sdir, True, foot, rot, True)
         if rec_every > 0 and step % rec_every == 0:
             for j in range(N_STATE):
                 rec_y[n_rec, j] = y[j]

@@ -1,0 +1,20 @@
+"""The README's results block is generated from data/results/*.csv, never typed by hand."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_readme_results_block_matches_csvs():
+    r = subprocess.run([sys.executable, str(ROOT / "tools" / "results_tables.py"), "--check"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_results_block_has_every_claim():
+    text = (ROOT / "README.md").read_text()
+    block = text.split("<!-- results:start -->", 1)[1].split("<!-- results:end -->", 1)[0]
+    for claim in ("6 iterations", "20 of its 100", "30 %", "3.55", "3.7 mm/s", "23 %"):
+        assert claim in block, claim
