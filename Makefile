@@ -76,8 +76,16 @@ venv: $(STAMP) ## Create/update the virtualenv in .venv (pip install -e '.[dev]'
 
 # ---------------------------------------------------------------------------
 # Reproduction: execute every notebook with papermill, export HTML, write index.
-$(SRC_STAMP): $(SRC_FILES)
+# Warm-up: compile (or load) the numba kernels once, so the first notebook's timing and the first
+# test do not carry the ~30 s compile after a library edit.
+WARMUP := $(BIN)/python -c "import hexlib; r = hexlib.nominal_robot(); \
+  hexlib.walking_speed([r], 500.0, 0.5, transient_s=0.01, window_s=0.01); \
+  hexlib.simulate(r, 500.0, 0.5, transient_s=0.01, window_s=0.01); \
+  from hexlib.model.reference import reference_walking_speed as f; f(r, 500.0, 0.5, transient_s=0.0, window_s=0.004)"
+
+$(SRC_STAMP): $(SRC_FILES) | $(STAMP)
 	@mkdir -p $(@D)
+	$(WARMUP)
 	touch $@
 
 # Execute one notebook.  The kernel's working directory is notebooks/, so the
@@ -120,6 +128,7 @@ publish: $(EXECUTED) ## Copy executed notebooks from build/notebooks over notebo
 # Tests.  pytest exit status 5 ("no tests collected") is not a failure while
 # the test suite is still being written; any other non-zero status is.
 test: $(STAMP) ## Run unit tests (tests/), then nbval --nbval-lax on notebooks/NN_*.ipynb
+	$(WARMUP)
 	rc=0; $(TEST_ENV) $(BIN)/python -m pytest -p no:cacheprovider $(PYTEST_OPTS) tests || rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "test: no tests collected in tests/"; \
 	elif [ $$rc -ne 0 ]; then exit $$rc; fi

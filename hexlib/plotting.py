@@ -145,3 +145,309 @@ def plot_clusters(result, ax=None, iteration=None, feature_column="feature_norm"
     ax.set_title(f"Clusters at iteration {it}: {len(np.unique(groups))} groups")
     ax.figure.colorbar(sc, ax=ax, label="group")
     return ax
+
+
+# ============================================================================ dynamic-model figures
+# (notebook 00_dynamic_model).  Inputs are the tables of :mod:`hexlib.model.analysis`.
+
+__all__ += [
+    "plot_mode_shapes",
+    "plot_free_leg_response",
+    "plot_foot_trajectory",
+    "plot_speed_sweep",
+    "plot_dt_sensitivity",
+    "plot_speed_histogram",
+]
+
+_MODE_LABEL = {0: "air", 1: "stick", 2: "slip"}
+_MODE_COLOR = {0: "C0", 1: "C3", 2: "C1"}
+
+
+def plot_mode_shapes(shapes, ax=None, frequencies=None):
+    """Tip-normalised leg mode shapes (a :func:`hexlib.model.analysis.mode_shapes` table).
+
+    Kept modes V1/H1 solid, second bending modes dashed and labelled "dropped".
+    ``frequencies``: optional mapping mode name -> Hz added to the legend labels.
+    """
+    ax = _axes(ax)
+    freq = dict(frequencies or {})
+
+    def lab(m, extra=""):
+        return f"{m}{extra}" + (f" ({freq[m]:.0f} Hz)" if m in freq else "")
+
+    x = shapes["x_mm"].to_numpy()
+    ax.plot(x, shapes["phi_V1"], "-", color="C0", lw=2.5, label=lab("V1", ", kept"))
+    ax.plot(x, shapes["phi_H1"], "-", color="C1", lw=1.2, label=lab("H1", ", kept"))
+    ax.plot(x, shapes["phi_V2"], "--", color="C0", lw=2.0, alpha=0.7, label=lab("V2", ", dropped"))
+    ax.plot(x, shapes["phi_H2"], "--", color="C1", lw=1.0, alpha=0.7, label=lab("H2", ", dropped"))
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel("Position along the leg x (mm), root (clamp) to foot")
+    ax.set_ylabel("Mode shape phi (-), normalised to 1 at the foot")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_free_leg_response(resp, ax=None, f_v=None, f_h=None, columns=None):
+    """Amplitude (um/V, log-log) of a :func:`hexlib.model.analysis.free_leg_response` table.
+
+    ``f_v`` / ``f_h``: leg natural frequencies (Hz), drawn as vertical lines.
+    """
+    ax = _axes(ax)
+    columns = columns or {"qv_m_per_v": ("q_V (mode V)", "C0", "-"), "qh_m_per_v": ("q_H (mode H)", "C1", "-"),
+                          "foot_z_m_per_v": ("foot z", "k", "--"), "foot_x_m_per_v": ("foot x", "C2", ":")}
+    f = resp["frequency_hz"].to_numpy()
+    for col, (label, color, style) in columns.items():
+        ax.loglog(f, resp[col].to_numpy() * 1e6, style, color=color, lw=1.5, label=label)
+    for fn, name in ((f_v, "f_V"), (f_h, "f_H")):
+        if fn is not None:
+            ax.axvline(fn, color="0.5", lw=0.8, ls="-.")
+            ax.annotate(f"{name} = {fn:.0f} Hz", (fn, 1.0), xycoords=("data", "axes fraction"), rotation=90,
+                        ha="right", va="top", fontsize="small", color="0.3")
+    ax.set_xlabel("Drive frequency (Hz)")
+    ax.set_ylabel("Amplitude per volt (um/V)")
+    ax.legend(fontsize="small", loc="lower left")
+    return ax
+
+
+def plot_foot_trajectory(exc, axes=None, traj=None, title=None):
+    """Foot motion in stance and flight from a :func:`hexlib.model.analysis.foot_excursion` table.
+
+    (a) foot z vs x relative to the body, coloured by contact mode (air / stick / slip); (b) gap vs
+    time with stance (contact) shaded and the leg's drive voltage; (c) body x vs time over the whole
+    run of ``traj`` (a :class:`hexlib.Trajectory`, optional) with the drive start, the start of the
+    measured window and the fitted speed.  ``axes``: three Axes (default: a new 1 x 3 figure).
+    Returns the three Axes.
+    """
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        _, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    ax_p, ax_g, ax_x = axes
+    mode = exc["contact_mode"].to_numpy()
+    t_ms = (exc["time_s"].to_numpy() - exc["time_s"].iloc[0]) * 1e3
+    ax_p.plot(exc["x_um"], exc["z_um"], color="0.75", lw=0.5, zorder=1)
+    for m in (0, 1, 2):
+        sel = mode == m
+        if sel.any():
+            ax_p.scatter(exc["x_um"][sel], exc["z_um"][sel], s=4, color=_MODE_COLOR[m], zorder=2,
+                         label=f"{_MODE_LABEL[m]} ({100 * sel.mean():.0f} % of samples)")
+    ax_p.set_xlabel("Foot x rel. to body, from undeformed (um)")
+    ax_p.set_ylabel("Foot z rel. to body, from undeformed (um)")
+    ax_p.legend(fontsize="small", title="contact mode", title_fontsize="small")
+    ax_p.set_title("Foot path relative to the body")
+
+    gap = exc["gap_um"].to_numpy()
+    stance = mode > 0
+    ax_g.fill_between(t_ms, 0, 1, where=stance, transform=ax_g.get_xaxis_transform(), color=_MODE_COLOR[1],
+                      alpha=0.15, step="mid", label="stance (contact)")
+    ax_g.plot(t_ms, gap, color="k", lw=1.0, label="gap")
+    ax_g.axhline(0.0, color="0.4", lw=0.6)
+    if "voltage_v" in exc.columns:
+        ax_v = ax_g.twinx()
+        ax_v.plot(t_ms, exc["voltage_v"], color="C4", lw=0.8, alpha=0.7)
+        ax_v.set_ylabel("Drive voltage of this leg (V)", color="C4")
+        ax_v.tick_params(axis="y", colors="C4")
+    ax_g.set_xlabel("Time (ms, from the first plotted sample)")
+    ax_g.set_ylabel("Foot gap above ground (um)")
+    ax_g.legend(fontsize="small", loc="upper left")
+    ax_g.set_title("Gap; stance shaded, flight unshaded")
+
+    if traj is not None:
+        t = traj.time_s
+        x = traj.body[:, 0] * 1e3
+        ax_x.plot(t * 1e3, x, color="C2", lw=1.2, label="body x")
+        w = t >= traj.window_start_s
+        if w.any():
+            x0 = np.interp(traj.window_start_s, t, x)
+            ax_x.plot(t[w] * 1e3, x0 + traj.speed_mm_s * (t[w] - traj.window_start_s), "k--", lw=1.0,
+                      label=f"fit: {traj.speed_mm_s:.2f} mm/s")
+        ax_x.axvline(traj.drive_start_s * 1e3, color="C3", lw=0.8, ls=":", label="drive on")
+        ax_x.axvline(traj.window_start_s * 1e3, color="0.4", lw=0.8, ls="-.", label="measured window")
+        ax_x.set_xlabel("Time (ms)")
+        ax_x.legend(fontsize="small")
+    else:
+        x = exc["body_x_mm"].to_numpy()
+        ax_x.plot(t_ms, x, color="C2", lw=1.2)
+        ax_x.set_xlabel("Time (ms, from the first plotted sample)")
+    ax_x.set_ylabel("Body x (mm)")
+    ax_x.set_title("Body forward motion")
+    if title:
+        ax_p.figure.suptitle(title)
+    return axes
+
+
+def plot_speed_sweep(sweep, ax=None, reference=None, f_v=None, f_h=None, reference_label="reference"):
+    """Speed vs frequency, one line per duty cycle, from a :func:`hexlib.model.analysis.speed_sweep` table.
+
+    ``reference``: optional (frequency_hz, speed_mm_s) arrays drawn as open markers with
+    ``reference_label``; ``f_v`` / ``f_h``: leg natural frequencies (Hz) as vertical lines.
+    """
+    ax = _axes(ax)
+    for i, (d, g) in enumerate(sweep.groupby("duty_cycle")):
+        g = g.sort_values("frequency_hz")
+        lw, ms = (2.0, 3.5) if abs(d - 0.5) < 1e-9 else (1.0, 2.5)
+        ax.plot(g["frequency_hz"], g["speed_mm_s"], "-o", lw=lw, ms=ms, color=f"C{i}", label=f"hexlib, D = {d:g}")
+    if reference is not None:
+        fr, sr = reference
+        ax.plot(fr, sr, "s", mfc="none", mec="k", ms=6, ls="none", label=reference_label)
+    for fn, name in ((f_v, "f_V"), (f_h, "f_H")):
+        if fn is not None:
+            ax.axvline(fn, color="0.5", lw=0.8, ls="-.")
+            ax.annotate(f"{name} = {fn:.0f} Hz", (fn, 1.0), xycoords=("data", "axes fraction"), rotation=90,
+                        ha="right", va="top", fontsize="small", color="0.3")
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel("Drive frequency f (Hz)")
+    ax.set_ylabel(_SPEED_LABEL)
+    ax.legend(fontsize="small", loc="upper center")
+    return ax
+
+
+def plot_dt_sensitivity(study, ax=None, reference_dt=None, settle_s=None, sensitive=()):
+    """|speed(dt) - speed(finest dt)| vs dt (log-log) per gait point, with a first-order guide.
+
+    ``study``: a :func:`hexlib.model.analysis.time_step_study` table; ``settle_s``: which settle time
+    to use (default: the smallest); ``reference_dt``: the reference step (default: the smallest);
+    ``sensitive``: (frequency_hz, duty_cycle) pairs drawn dotted and marked "sensitive".
+    """
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+    sens = {(float(f), float(d)) for f, d in sensitive}
+    ax = _axes(ax)
+    st = study["settle_s"].min() if settle_s is None else settle_s
+    d = study[np.isclose(study["settle_s"], st, rtol=1e-9, atol=0.0)]
+    ref_dt = d["dt_s"].min() if reference_dt is None else reference_dt
+    for i, ((f, duty), g) in enumerate(d.groupby(["frequency_hz", "duty_cycle"])):
+        g = g.sort_values("dt_s")
+        ref = g.loc[np.isclose(g["dt_s"], ref_dt, rtol=1e-9, atol=0.0), "speed_mm_s"].iloc[0]
+        g = g[~np.isclose(g["dt_s"], ref_dt, rtol=1e-9, atol=0.0)]
+        err = np.maximum(np.abs(g["speed_mm_s"].to_numpy() - ref), 1e-4)
+        is_s = (float(f), float(duty)) in sens
+        ax.loglog(g["dt_s"] * 1e6, err, ":o" if is_s else "-o", ms=4, color=f"C{i % 10}",
+                  label=f"{f:g} Hz, D = {duty:g}" + (" (sensitive)" if is_s else ""))
+    dts = np.array(sorted(d["dt_s"].unique()))[1:] * 1e6
+    ax.loglog(dts, 0.02 * dts / dts[0], "k--", lw=1.0, label="slope 1 (first order)")
+    ax.loglog(dts, 0.01 * (dts / dts[0]) ** 2, "k-.", lw=0.8, label="slope 2 (second order)")
+    ax.set_xticks(dts)
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("Time step dt (us)")
+    ax.set_ylabel(f"|speed - speed at dt = {ref_dt * 1e6:g} us| (mm/s)")
+    ax.legend(fontsize="x-small", ncol=2)
+    return ax
+
+
+def plot_speed_histogram(speeds, ax=None, slow_mm_s=2.0, fast_mm_s=5.0, bins=None):
+    """Histogram of (best) speeds with the slow / fast class thresholds shaded."""
+    ax = _axes(ax)
+    s = np.asarray(speeds, float)
+    if bins is None:
+        bins = np.arange(np.floor(min(s.min(), 0.0)), np.ceil(s.max()) + 0.5, 0.5)
+    lo, hi = bins[0], bins[-1]
+    ax.axvspan(lo, slow_mm_s, color="C3", alpha=0.12, label=f"slow < {slow_mm_s:g} mm/s: {np.mean(s < slow_mm_s):.0%}")
+    ax.axvspan(fast_mm_s, hi, color="C2", alpha=0.12, label=f"fast > {fast_mm_s:g} mm/s: {np.mean(s > fast_mm_s):.0%}")
+    ax.hist(s, bins=bins, color="0.35", edgecolor="w")
+    ax.axvline(s.mean(), color="k", ls="--", lw=1.0, label=f"mean {s.mean():.2f} mm/s")
+    ax.set_xlim(lo, hi)
+    ax.set_xlabel("Best speed on the grid (mm/s)")
+    ax.set_ylabel("Number of robots")
+    ax.legend(fontsize="small")
+    return ax
+
+
+# ============================================================================ notebooks 01-02
+# (speed landscape, phase plots, sensing-feature scan)
+
+__all__ += [
+    "plot_speed_landscape",
+    "plot_phase_plot",
+    "plot_feature_heatmap",
+]
+
+
+def _mark_modes(ax, f_v=None, f_h=None, color="w"):
+    for fn, name, ls in ((f_v, "f_V", "--"), (f_h, "f_H", ":")):
+        if fn is not None:
+            ax.axvline(fn, color=color, lw=1.2, ls=ls, label=f"{name} = {fn:.0f} Hz")
+
+
+def plot_speed_landscape(landscape, ax=None, robot=0, f_v=None, f_h=None, vmax=None, cmap="viridis",
+                         colorbar=True, mark_best=True):
+    """Heat map of one robot's speed over the (frequency x duty cycle) grid of a
+    :func:`hexlib.experiments.speed_landscape` table, with the leg modes and the grid optimum marked.
+    Returns (ax, image)."""
+    ax = _axes(ax)
+    sub = landscape[landscape["robot"] == robot]
+    if sub.empty:
+        raise ValueError(f"robot {robot} not in the landscape")
+    piv = sub.pivot(index="duty_cycle", columns="frequency_hz", values="speed_mm_s")
+    f = piv.columns.to_numpy(float)
+    d = piv.index.to_numpy(float)
+
+    def edges(c):
+        mid = (c[1:] + c[:-1]) / 2
+        return np.r_[c[0] - (mid[0] - c[0]), mid, c[-1] + (c[-1] - mid[-1])]
+
+    im = ax.pcolormesh(edges(f), edges(d), piv.to_numpy(), cmap=cmap, vmin=min(0.0, float(np.nanmin(piv))),
+                       vmax=vmax, shading="flat")
+    _mark_modes(ax, f_v, f_h)
+    if mark_best:
+        b = sub.loc[sub["speed_mm_s"].idxmax()]
+        ax.plot(b.frequency_hz, b.duty_cycle, "r*", ms=13, mec="w",
+                label=f"grid optimum {b.speed_mm_s:.1f} mm/s ({b.frequency_hz:.0f} Hz, D = {b.duty_cycle:.2f})")
+    ax.set_xlim(edges(f)[0], edges(f)[-1])
+    ax.set_xlabel("Drive frequency f (Hz)")
+    ax.set_ylabel("Duty cycle D (-)")
+    if colorbar:
+        ax.figure.colorbar(im, ax=ax, label=_SPEED_LABEL)
+    ax.legend(fontsize="x-small", loc="upper left", framealpha=0.8)
+    return ax, im
+
+
+def plot_phase_plot(samples, ax=None, legs=range(6), value="z_um", max_cycles=None, alpha=0.15, lw=0.5):
+    """Phase plot (Fig. 6 style): foot displacement vs drive phase, every measured cycle overlaid,
+    one colour per leg, from a :func:`hexlib.experiments.foot_phase_samples` table."""
+    ax = _axes(ax)
+    for leg in legs:
+        g = samples[samples["leg"] == leg]
+        if g.empty:
+            continue
+        cycles = np.unique(g["cycle"].to_numpy())
+        if max_cycles is not None:
+            cycles = cycles[-int(max_cycles):]
+            g = g[g["cycle"].isin(cycles)]
+        ph = g["phase_deg"].to_numpy()
+        y = g[value].to_numpy()
+        # break the line where the phase wraps (new cycle)
+        br = np.flatnonzero(np.diff(ph) < 0) + 1
+        ph = np.insert(ph, br, np.nan)
+        y = np.insert(y, br, np.nan)
+        ax.plot(ph, y, color=f"C{leg}", lw=lw, alpha=alpha)
+        ax.plot([], [], color=f"C{leg}", lw=2, label=str(g["leg_name"].iloc[0]))
+    ax.set_xlim(0, 360)
+    ax.set_xticks(range(0, 361, 60))
+    ax.set_xlabel("Drive phase of tripod A (deg)")
+    ax.set_ylabel("Foot z rel. to body (um)" if value == "z_um" else value)
+    ax.legend(fontsize="x-small", ncol=3, title="leg", title_fontsize="x-small")
+    return ax
+
+
+def plot_feature_heatmap(scan, ax=None, measure="z", value="abs_rho", leg_names=None, best=None):
+    """|Spearman rho| (or ``value``) of every (leg, phase) candidate of one measure of a
+    :func:`hexlib.experiments.feature_scan` table; ``best``: (leg, phase_deg) to mark."""
+    ax = _axes(ax)
+    sub = scan[scan["measure"] == measure]
+    piv = sub.pivot(index="leg", columns="phase_deg", values=value).sort_index()
+    ph = piv.columns.to_numpy(float)
+    step = ph[1] - ph[0] if ph.size > 1 else 360.0
+    im = ax.pcolormesh(np.r_[ph - step / 2, ph[-1] + step / 2], np.arange(piv.shape[0] + 1) - 0.5,
+                       piv.to_numpy(), cmap="magma", vmin=0.0, shading="flat")
+    names = leg_names or sub.drop_duplicates("leg").set_index("leg")["leg_name"].reindex(piv.index).tolist()
+    ax.set_yticks(range(piv.shape[0]))
+    ax.set_yticklabels(names)
+    if best is not None:
+        ax.plot(best[1], best[0], "c*", ms=14, mec="k", label=f"selected: {names[best[0]]} at {best[1]:g} deg")
+        ax.legend(fontsize="small", loc="upper right")
+    ax.set_xlabel("Drive phase (deg)")
+    ax.set_ylabel("Leg")
+    ax.figure.colorbar(im, ax=ax, label=f"|Spearman rho| with speed ({measure})" if value == "abs_rho" else value)
+    return ax
