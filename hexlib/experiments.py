@@ -161,3 +161,220 @@ def paired_runs(optimizers: dict, swarm, n_iterations: int, rng: np.random.Gener
     for (name, opt), g in zip(optimizers.items(), child[1:]):
         out[name] = opt.run(swarm, n_iterations, rng=g, init=init, progress=progress)
     return out
+
+
+# ============================================================================ optimisation notebooks 03-05
+
+
+def sign_flips(values, min_change: float = 0.0) -> int:
+    """Number of direction reversals of a sequence (zig-zags).
+
+    The successive differences are taken, those with ``|difference| <= min_change`` are dropped (so
+    jitter below that size neither counts nor breaks a run), and the sign changes between the
+    remaining consecutive differences are counted.
+    """
+    x = np.asarray(values, float).ravel()
+    if not np.all(np.isfinite(x)):
+        raise ValueError("values contain NaN or inf")
+    if min_change < 0:
+        raise ValueError(f"min_change={min_change} must be >= 0")
+    d = np.diff(x)
+    d = d[np.abs(d) > min_change]
+    return int(np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])))
+
+
+def trajectory_summary(result, last: int = 10, min_change_mm_s: float = 0.05) -> pd.DataFrame:
+    """Per robot of a :class:`~hexlib.optimize.SwarmOptimizationResult`: where it started, ended and
+    peaked, and how steady its last ``last`` iterations were.
+
+    Columns (speeds in mm/s): robot, start (iteration 0), final (last iteration), best (best tried),
+    ``last{N}_mean`` / ``last{N}_std`` (population std of the speed over the last N iterations),
+    ``last{N}_sign_flips`` (:func:`sign_flips` of the speed over those iterations with
+    ``min_change_mm_s``), ``last{N}_freq_std_hz`` and ``last{N}_duty_std`` (std of the tried parameters);
+    over the whole run, ``max_freq_step_hz`` / ``max_duty_step``, the largest change of a tried parameter
+    from one iteration to the next.
+    """
+    if int(last) < 2:
+        raise ValueError(f"last={last} must be >= 2")
+    last = int(last)
+    h = result.history.sort_values(["robot", "iteration"])
+    n_it = h["iteration"].nunique()
+    if last > n_it:
+        raise ValueError(f"last={last} exceeds the {n_it} iterations of the run")
+    rows = []
+    for r, g in h.groupby("robot", sort=True):
+        v = g["speed_mm_s"].to_numpy()
+        tail = g.iloc[-last:]
+        vt = tail["speed_mm_s"].to_numpy()
+        rows.append({"robot": int(r), "start": v[0], "final": v[-1], "best": v.max(),
+                     f"last{last}_mean": vt.mean(), f"last{last}_std": vt.std(),
+                     f"last{last}_sign_flips": sign_flips(vt, min_change_mm_s),
+                     f"last{last}_freq_std_hz": tail["frequency_hz"].std(ddof=0),
+                     f"last{last}_duty_std": tail["duty_cycle"].std(ddof=0),
+                     "max_freq_step_hz": float(np.abs(np.diff(g["frequency_hz"].to_numpy())).max(initial=0.0)),
+                     "max_duty_step": float(np.abs(np.diff(g["duty_cycle"].to_numpy())).max(initial=0.0))})
+    return pd.DataFrame(rows)
+
+
+def mean_speed_table(results: dict) -> pd.DataFrame:
+    """Swarm-mean tried speed and swarm-mean personal-best speed per iteration of several runs.
+
+    ``results``: mapping name -> result. Columns: iteration, ``{name}_mean_speed_mm_s``,
+    ``{name}_mean_best_speed_mm_s`` (names lower-cased), one row per iteration.
+    """
+    cols = {}
+    for name, res in results.items():
+        key = str(name).lower()
+        cols[f"{key}_mean_speed_mm_s"] = res.mean_speed_per_iteration("speed_mm_s")
+        cols[f"{key}_mean_best_speed_mm_s"] = res.mean_speed_per_iteration("best_speed_mm_s")
+    out = pd.DataFrame(cols)
+    out.index.name = "iteration"
+    return out.reset_index()
+
+
+def cluster_table(result, iteration=None) -> pd.DataFrame:
+    """The CPSO clustering of one iteration (default: the first) as robot, group, group_size,
+    speed_mm_s, feature (raw value of the sensing feature) and the normalised inputs."""
+    df = getattr(result, "clustering_", result)
+    if df is None:
+        raise ValueError("no clustering recorded (only ClusteredParticleSwarm results have one)")
+    it = df["iteration"].min() if iteration is None else iteration
+    d = df[df["iteration"] == it].sort_values("robot").reset_index(drop=True)
+    if d.empty:
+        raise ValueError(f"no clustering at iteration {it}")
+    size = d.groupby("group")["robot"].transform("size")
+    out = d[["robot", "group"]].copy()
+    out["group_size"] = size.to_numpy()
+    rest = [c for c in d.columns if c not in ("iteration", "robot", "group")]
+    return pd.concat([out, d[rest]], axis=1)
+
+
+# ============================================================================ notebooks 01-02 (landscape, sensing)
+
+
+def neighbour_changes(landscape: pd.DataFrame, robot: int = 0) -> pd.DataFrame:
+    """Speed change between every pair of grid neighbours of one robot's landscape.
+
+    One row per pair of adjacent grid points along frequency (``direction`` "frequency") or duty
+    cycle ("duty"): the lower point (frequency_hz, duty_cycle), the step, both speeds, ``abs_change``
+    (mm/s) and ``rel_change`` = abs_change / max(|v1|, |v2|) (0 when both speeds are 0).
+    """
+    sub = landscape[landscape.robot == robot]
+    if sub.empty:
+        raise ValueError(f"robot {robot} not in the landscape")
+    piv = sub.pivot(index="duty_cycle", columns="frequency_hz", values="speed_mm_s")
+    v = piv.to_numpy()
+    f = piv.columns.to_numpy(float)
+    d = piv.index.to_numpy(float)
+    rows = []
+    for name, a, b, f0, d0, step in (
+        ("frequency", v[:, :-1], v[:, 1:], np.broadcast_to(f[None, :-1], v[:, :-1].shape),
+         np.broadcast_to(d[:, None], v[:, :-1].shape), np.broadcast_to(np.diff(f)[None, :], v[:, :-1].shape)),
+        ("duty", v[:-1, :], v[1:, :], np.broadcast_to(f[None, :], v[:-1, :].shape),
+         np.broadcast_to(d[:-1, None], v[:-1, :].shape), np.broadcast_to(np.diff(d)[:, None], v[:-1, :].shape)),
+    ):
+        ch = np.abs(b - a)
+        den = np.maximum(np.abs(a), np.abs(b))
+        rel = np.divide(ch, den, out=np.zeros_like(ch), where=den > 0)
+        rows.append(pd.DataFrame({"direction": name, "frequency_hz": f0.ravel(), "duty_cycle": d0.ravel(),
+                                  "step": step.ravel(), "speed_1_mm_s": a.ravel(), "speed_2_mm_s": b.ravel(),
+                                  "abs_change": ch.ravel(), "rel_change": rel.ravel()}))
+    return pd.concat(rows, ignore_index=True)
+
+
+def foot_phase_samples(traj, robot, measure: str = "z", window_only: bool = True) -> pd.DataFrame:
+    """Foot displacement relative to the body vs drive phase, from a :func:`hexlib.simulate` run.
+
+    The displacement is the same quantity as the ``"z"`` / ``"x"`` measure of ``walking_speed``
+    (modal deflection projected on the body axes, i.e. foot position minus its undeformed position,
+    static sag included).  ``robot`` must be the simulated robot.  With ``window_only`` only the
+    measured window (the cycles the speed and the phase statistics come from) is kept.  Long format:
+    time_s, cycle (drive cycle index since the drive started), phase_deg (tripod A), leg, leg_name,
+    ``{measure}_um``.
+    """
+    from .model.assemble import leg_modes
+
+    if measure not in ("z", "x"):
+        raise ValueError(f"measure={measure!r}: valid values are 'z', 'x'")
+    a = leg_modes(robot).alpha_rad[None, :]
+    qv, qh = traj.q[:, :, 0], traj.q[:, :, 1]
+    disp = qv * np.cos(a) - qh * np.sin(a) if measure == "z" else qv * np.sin(a) + qh * np.cos(a)
+    sel = traj.time_s >= (traj.window_start_s if window_only else traj.drive_start_s)
+    t = traj.time_s[sel]
+    cyc = np.floor((t - traj.drive_start_s) * traj.frequency_hz + 1e-9).astype(int)
+    ph = traj.phase[sel] * 360.0
+    n = t.size
+    return pd.DataFrame({"time_s": np.repeat(t, 6), "cycle": np.repeat(cyc, 6), "phase_deg": np.repeat(ph, 6),
+                         "leg": np.tile(np.arange(6), n), "leg_name": np.tile(np.array(LEG_NAMES), n),
+                         f"{measure}_um": disp[sel].ravel() * 1e6})
+
+
+def relative_cycle_variability(details, measure: str = "z") -> np.ndarray:
+    """Cycle-to-cycle std relative to the size of the motion, per robot (dimensionless).
+
+    Per leg: mean over phases of the cycle-to-cycle std of ``measure``, divided by the peak-to-peak
+    of its cycle-averaged curve; then averaged over the six legs.  Unlike
+    :func:`hexlib.sensing.cycle_variability` (absolute, m) it does not grow just because the legs
+    move more.
+    """
+    k = details.measures.index(measure)
+    sd = details.phase_std[:, k].mean(axis=2)
+    ptp = np.ptp(details.phase_mean[:, k], axis=2)
+    return np.mean(np.divide(sd, ptp, out=np.full_like(sd, np.nan), where=ptp > 0), axis=1)
+
+
+def feature_scan_null(details, speed_mm_s=None, measure: str = "z", n_perm: int = 200,
+                      rng: np.random.Generator | None = None, stat: str = "mean") -> np.ndarray:
+    """Permutation null of the best |Spearman rho| of a feature scan over one measure.
+
+    The speeds are shuffled ``n_perm`` times; each time the largest |rho| over all (leg, phase)
+    candidates of ``measure`` is recorded.  A selected feature whose |rho| is well above this
+    distribution is not an artefact of scanning many candidates.
+    """
+    from scipy.stats import rankdata
+
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError("rng must be a numpy.random.Generator")
+    v = details.speed_mm_s if speed_mm_s is None else np.asarray(speed_mm_s, float)
+    arr = details.phase_mean if stat == "mean" else details.phase_std
+    x = arr[:, details.measures.index(measure)].reshape(v.size, -1)
+    keep = np.ptp(x, axis=0) > 0
+    rx = rankdata(x[:, keep], axis=0)
+    rx = (rx - rx.mean(0)) / rx.std(0)
+    rv = rankdata(v)
+    rv = (rv - rv.mean()) / rv.std()
+    out = np.empty(int(n_perm))
+    for i in range(int(n_perm)):
+        out[i] = np.max(np.abs(rx.T @ rng.permutation(rv))) / v.size
+    return out
+
+
+def steady_state_per_robot(result, column: str = "best_speed_mm_s", rel_tol: float = 0.05) -> pd.Series:
+    """:func:`iterations_to_steady_state` of every robot's ``column`` trace (indexed by robot)."""
+    mat = result.speed_matrix(column)
+    out = pd.Series({int(r): iterations_to_steady_state(mat[r].to_numpy(), rel_tol) for r in mat.columns})
+    out.index.name = "robot"
+    out.name = f"steady_{column}"
+    return out
+
+
+def annealing_acceptance(result) -> pd.DataFrame:
+    """Per robot of a :class:`~hexlib.optimize.SimulatedAnnealing` result: proposals, accepted steps,
+    of which faster / slower than the state they replaced, and the last accepted step.
+
+    Iteration 0 (the start point, recorded as accepted) is not a proposal and is not counted.
+    """
+    h = result.history
+    if "current_speed_mm_s" not in h.columns:
+        raise ValueError("annealing_acceptance needs a SimulatedAnnealing result")
+    rows = []
+    for r, g in h.sort_values(["robot", "iteration"]).groupby("robot", sort=True):
+        prev = g["current_speed_mm_s"].shift(1).to_numpy()[1:]
+        tried = g["speed_mm_s"].to_numpy()[1:]
+        acc = g["accepted"].to_numpy(dtype=bool, na_value=False)[1:]
+        its = g["iteration"].to_numpy()[1:]
+        faster = acc & (tried > prev)
+        rows.append({"robot": int(r), "proposals": int(acc.size), "accepted": int(acc.sum()),
+                     "accepted_faster": int(faster.sum()), "accepted_slower": int((acc & ~faster).sum()),
+                     "last_accepted_step": int(its[acc].max()) if acc.any() else 0})
+    return pd.DataFrame(rows)
