@@ -16,5 +16,5 @@ def test_readme_results_block_matches_csvs():
 def test_results_block_has_every_claim():
     text = (ROOT / "README.md").read_text()
     block = text.split("<!-- results:start -->", 1)[1].split("<!-- results:end -->", 1)[0]
-    for claim in ("6 iterations", "20 of its 100", "30 %", "3.55", "3.7 mm/s", "23 %"):
+    for claim in ("~6 iterations", "20 of its 100", "30 %", "3.55", "3.7 mm/s", "23 %"):
         assert claim in block, claim

@@ -45,17 +45,28 @@ def claims_rows():
     s4 = _summary("04_summary.csv")
     s5 = _summary("05_summary.csv")
     rows = []
-    it = _get(s4, "pso_iterations_to_steady_mean")
-    rows.append(("PSO (50 robots) reaches a steady swarm mean within ~6 iterations", "6",
-                 _fmt(it, 0), "—" if math.isnan(it) else ("holds" if it <= 10 else "does not hold"),
+    it = _get(s4, "pso_iterations_to_steady_robot")
+    med = _get(s4, "swarm_pso_iterations_to_steady_median")
+    rows.append(("PSO settles in ~6 iterations for a robot in a swarm of 50", "6",
+                 f"{_fmt(it, 0)} (followed robot); {_fmt(med, 0)} (median over the 50)",
+                 "—" if math.isnan(it) else ("holds" if it <= 10 else "does not hold"),
                  "holds if <= 10 iterations (5 % band, notebook 04)"))
     acc = _get(s4, "sa_accepted_steps")
     rows.append(("SA accepts ~20 of its 100 small steps", "20", _fmt(acc, 0),
                  "—" if math.isnan(acc) else ("holds" if 10 <= acc <= 30 else "does not hold"), "holds if 10-30"))
     ratio = _get(s4, "pso_vs_sa_ratio")
-    rows.append(("Swarm (PSO) result is up to ~30 % below single-robot SA", "0.70",
+    rows.append(("Swarm (PSO) result is lower than single-robot SA (up to ~30 %): same robot", "0.70",
                  _fmt(ratio), "—" if math.isnan(ratio) else ("holds" if ratio < 1.0 else "does not hold"),
-                 "same robot, PSO final / SA final; holds if < 1"))
+                 "PSO final / SA final for the followed robot; holds if < 1"))
+    sratio = _get(s4, "swarm_pso_vs_sa_mean_ratio")
+    frac = _get(s4, "swarm_frac_robots_lower_with_pso")
+    pr = RES / "04_per_robot.csv"
+    med_ratio = float(pd.read_csv(pr)["pso_vs_sa_ratio"].median()) if pr.exists() else math.nan
+    rows.append(("… the same comparison over all 50 robots (SA run on each)", "0.70",
+                 f"{_fmt(sratio)} ratio of means, {_fmt(med_ratio)} median per robot "
+                 f"({_fmt(100 * frac, 0)} % of robots lower with PSO)",
+                 "—" if math.isnan(sratio) else ("holds" if sratio < 1.0 else "does not hold"),
+                 "mean PSO personal best / mean SA final"))
     p = _get(s5, "pso_final_mean_mm_s")
     rows.append(("PSO swarm mean (200 robots) ≈ 3.55 mm/s", "3.55", _fmt(p),
                  "—" if math.isnan(p) else ("same order" if 0.5 * 3.55 <= p <= 2 * 3.55 else "differs"),
@@ -68,7 +79,7 @@ def claims_rows():
     if not math.isnan(imp):
         verdict = "CPSO better" if imp > 0 else "CPSO not better"
     rows.append(("CPSO improves on PSO by 23 % (abstract, Sec. V) / 6 % (conclusion); 3.55 → 3.7 is 4.2 %",
-                 "23 / 6 / 4.2", _fmt(imp, 1, pct=True), verdict, "one seed; see notebook 06 for statistics"))
+                 "23 / 6 / 4.2", _fmt(imp, 1, pct=True), verdict, "one seed; statistics over many seeds are issue 5 (not done yet)"))
     return rows
 
 

@@ -30,7 +30,7 @@ import pandas as pd
 from ..params import LEG_NAMES, N_LEGS, TRIPOD, Robot
 from . import beam
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, leg_geometry, leg_modes
-from .sim import DUTY_MAX, DUTY_MIN, SimSettings, Trajectory, _as_robots, walking_speed
+from .sim import DUTY_MAX, DUTY_MIN, SimSettings, Trajectory, _as_robots, check_in_range, walking_speed
 
 __all__ = ["leg_mode_table", "mode_shapes", "free_leg_response", "resonance_peaks", "foot_excursion", "dominant_frequency",
            "speed_sweep", "time_step_study", "time_step_summary", "best_gait"]
@@ -57,14 +57,7 @@ def _as_1d(name: str, value, lo: float, hi: float, *, lo_open: bool = False, hi_
         raise ValueError(f"{name}={value!r} is invalid: expected a number or a 1-d sequence of numbers") from None
     if a.ndim != 1 or a.size == 0:
         raise ValueError(f"{name} must be a scalar or a non-empty 1-d sequence, got shape {a.shape}")
-    bad = ~np.isfinite(a)
-    bad |= (a <= lo) if lo_open else (a < lo)
-    bad |= (a >= hi) if hi_open else (a > hi)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
-        raise ValueError(f"{name}[{i}]={float(a[i])!r} is invalid: valid range is {lb}{lo:g}, {hi:g}{rb}")
-    return a
+    return check_in_range(name, a, lo, hi, lo_open=lo_open, hi_open=hi_open)
 
 
 def _close(a, b):

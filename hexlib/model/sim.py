@@ -85,13 +85,18 @@ def _broadcast(name, value, n, lo, hi, lo_open=True, hi_open=False):
         a = np.full(n, float(a))
     elif a.shape != (n,):
         raise ValueError(f"{name} has shape {a.shape}; expected a scalar or shape ({n},) (one per robot)")
+    return check_in_range(name, a, lo, hi, lo_open=lo_open, hi_open=hi_open)
+
+
+def check_in_range(name, a, lo, hi, *, lo_open=False, hi_open=False):
+    """Raise ValueError naming ``name[i]`` and the valid range unless every entry is finite and inside."""
     bad = ~np.isfinite(a)
     bad |= (a <= lo) if lo_open else (a < lo)
     bad |= (a >= hi) if hi_open else (a > hi)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
-        raise ValueError(f"{name}[{i}]={a[i]!r} is invalid: valid range is {lb}{lo:g}, {hi:g}{rb}")
+        raise ValueError(f"{name}[{i}]={float(a[i])!r} is invalid: valid range is {lb}{lo:g}, {hi:g}{rb}")
     return a
 
 
