@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 # ---- per-robot scalar parameter indices (P[...]) -------------------------------------------------
@@ -280,9 +279,10 @@ def accelerations(y, P, LEG, ua, ub, foot_out, rot, acc):
     ``acc[0:5]`` body (xdd, ydd, zdd, phidd, thetadd), ``acc[5:17]`` modal qdd (leg-major).
     """
     dphi, dth = y[8], y[9]
-    r00, r01, r02 = rot[0], rot[1], rot[2]
-    r10, r11, r12 = rot[3], rot[4], rot[5]
-    r20, r21, r22 = rot[6], rot[7], rot[8]
+    # only R's first and last columns are needed: forces come in world axes, mode directions have no y part
+    r00, r02 = rot[0], rot[2]
+    r10, r12 = rot[3], rot[5]
+    r20, r22 = rot[6], rot[8]
     sfx = 0.0
     sfy = 0.0
     sfz = 0.0

@@ -19,11 +19,10 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from ..params import Robot
-from .assemble import max_model_frequency_hz, pack
-from .equations import (AIR, N_FOOT_OUT, N_STATE, P_CT, P_KN, P_MUK, P_MUS, SLIP, STICK, accelerations,
-                        contact_forces)
+from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, max_model_frequency_hz, pack
+from .equations import (AIR, N_FOOT_OUT, N_STATE, P_CT, P_KN, P_MUK, P_MUS, STICK, accelerations,
+                        contact_forces, drive_voltages)
 from .sim import SimSettings, _as_robots, _broadcast, _settings, timeline
-from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ
 
 
 @njit(cache=True)
@@ -154,7 +153,6 @@ def reference_walking_speed(robot: Robot, frequency_hz: float, duty_cycle: float
     sw = np.unique(np.concatenate([sw, strobe_t]))
     sw = sw[np.concatenate([[True], np.diff(sw) > 1e-12])]
     hy = _Hybrid(P, LEG, TER)
-    from .equations import drive_voltages
     max_step = 0.1 / max(max_model_frequency_hz(robot), f)
     events = hy.events()
     hy.transition(y)

@@ -7,15 +7,14 @@ phase statistics are measured over the following whole drive cycles covering at 
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..params import LEG_NAMES, Robot
 from . import fast
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, pack
-from .equations import F_FX, F_FY, F_FZ, F_GAP, F_PX, F_PY, F_PZ, N_FOOT_OUT, N_STATE, P_DT
+from .equations import F_FX, F_FY, F_FZ, F_GAP, F_PX, F_PY, F_PZ, N_FOOT_OUT, N_STATE
 
 DUTY_MIN, DUTY_MAX = 0.0, 1.0
 
@@ -56,7 +55,6 @@ def _settings(settings, kwargs) -> SimSettings:
     if settings is None:
         return SimSettings(**kwargs)
     if kwargs:
-        from dataclasses import replace
         return replace(settings, **kwargs)
     return settings
 
