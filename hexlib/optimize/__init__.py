@@ -8,7 +8,8 @@ written here explicitly (one iteration = one trial per robot):
 * :class:`SimulatedAnnealing` - Sec. IV-A / eq. (4), Metropolis acceptance per robot;
 * :class:`ParticleSwarm` - eq. (5), Table I weights;
 * :class:`ClusteredParticleSwarm` - eqs. (6)-(7), hierarchical groups of at most
-  ``max_group`` robots plus a group-best attraction.
+  ``max_group`` robots plus a group-best attraction;
+* :class:`RandomSearch` - uniform random trials, the floor of the studies (not in the paper).
 
 All return a :class:`SwarmOptimizationResult`. The simulator is only imported when a
 :class:`RobotSwarmObjective` is evaluated.
@@ -21,6 +22,7 @@ from .individual import IndividualAlgorithm
 from .objective import Evaluation, RobotSwarmObjective, SwarmObjective, as_objective, foot_height_feature
 from .population import PopulationAlgorithm
 from .pso import ParticleSwarm
+from .random_search import RandomSearch
 from .result import HISTORY_COLUMNS, SwarmOptimizationResult
 from .space import SearchSpace, initial_positions
 from .synthetic import BumpSwarm, Sphere, TwoFamilySwarm
@@ -33,6 +35,7 @@ __all__ = [
     "IndividualAlgorithm",
     "ParticleSwarm",
     "PopulationAlgorithm",
+    "RandomSearch",
     "RobotSwarmObjective",
     "SearchSpace",
     "SimulatedAnnealing",

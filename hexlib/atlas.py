@@ -1,0 +1,481 @@
+"""Landscape atlas: every robot of a fixed pool simulated once on a (frequency x duty-cycle) grid.
+
+Why it exists. The studies beyond the paper (notebooks 06+) run thousands of optimiser runs; at
+~30 ms per simulated trial on this 2-core machine a single 200-robot x 50-iteration PSO run costs
+five minutes, and the oracle ceiling needs each robot's whole landscape anyway. So each robot of a
+*pool* is simulated once, with the full paper timeline (:class:`hexlib.model.sim.SimSettings`
+defaults), at every node of :data:`ATLAS_FREQS_HZ` x :data:`ATLAS_DUTIES`; its speed and a set of
+on-board sensing channels are stored, and the studies evaluate an :class:`AtlasObjective`, the
+bilinear interpolation of those tables (a "tabulated robot").
+
+What this changes, stated plainly:
+
+* between nodes the tabulated robot is smoother than the simulated one (the grid is 25 Hz x 0.1;
+  notebook 01 shows structure finer than that), and a trial has no cycle-to-cycle scatter beyond
+  the explicit observation noise of the objective;
+* the oracle is exact for the tabulated robot: the maximum of a bilinear surface is at a node;
+* swarms of a study are drawn from a finite pool, so swarms of different seeds share robots.
+
+Every node is an ordinary simulation: ``tests/test_atlas.py`` re-simulates random nodes and asserts
+they match the stored values bit for bit, and ``python -m hexlib.atlas build`` regenerates the files
+(resumable, through :func:`hexlib.sweep.run_sweep`).
+
+Pools (:data:`POOLS`): robots are ``sample_swarm(n, default_rng(seed), diversity)``, so robot ``k``
+of a pool is fully defined by (seed, diversity, k).  A robot whose integration diverges at any node
+is kept in the file but flagged ``valid = False`` and never drawn into a swarm.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .optimize._validation import check_generator, check_int, check_real
+from .optimize.objective import SwarmObjective, _as_param_array
+from .optimize.space import DEFAULT_BOUNDS
+
+__all__ = [
+    "ATLAS_FREQS_HZ", "ATLAS_DUTIES", "POOLS", "CHANNELS", "Atlas", "AtlasObjective",
+    "load_atlas", "build_atlas", "save_atlas", "synthetic_atlas", "hidden_parameters", "atlas_path",
+]
+
+ATLAS_FREQS_HZ = np.arange(50.0, 1000.0 + 1e-9, 25.0)          # 39 nodes, Hz
+ATLAS_DUTIES = np.round(np.arange(0.1, 0.9 + 1e-9, 0.1), 10)   # 9 nodes
+ATLAS_VERSION = "atlas-v1"
+ATLAS_DIR = Path(__file__).resolve().parent.parent / "data" / "atlas"
+
+#: name -> (diversity, n_robots, seed).  d0.0 has one robot: with diversity 0 every robot is the
+#: nominal robot on the nominal terrain, so one landscape describes the whole swarm.
+POOLS = {
+    "d1.0": (1.0, 160, 61001),
+    "d2.0": (2.0, 80, 61002),
+    "d0.5": (0.5, 80, 61003),
+    "d0.0": (0.0, 1, 61000),
+}
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One stored sensing channel: a foot measure at a phase (see :mod:`hexlib.sensing`) or a scalar."""
+
+    name: str
+    measure: str | None = None   # "z", "x", "vz", "vx" (foot relative to the body) or None for a scalar
+    leg: int = 0
+    phase_deg: float = 0.0
+    stat: str = "mean"
+    scalar: str | None = None    # attribute of SpeedDetails, e.g. "contact_fraction"
+
+    def __call__(self, details) -> np.ndarray:
+        if self.scalar is not None:
+            return np.asarray(getattr(details, self.scalar), dtype=float)
+        return details.feature(self.measure, self.leg, self.phase_deg, self.stat)
+
+
+def _channels():
+    from .params import LEG_NAMES
+
+    ch = [Channel(f"z_{LEG_NAMES[i]}_340", "z", i, 340.0) for i in range(6)]
+    ch += [Channel(f"z_L3_{p}", "z", 2, float(p)) for p in (0, 90, 180, 270)]
+    ch += [Channel(f"{m}_L3_{p}", m, 2, float(p)) for m in ("vz", "vx") for p in (340, 90)]
+    ch += [Channel("zstd_L3_340", "z", 2, 340.0, stat="std")]
+    ch += [Channel("contact_fraction", scalar="contact_fraction"),
+           Channel("mean_height_m", scalar="mean_height_m")]
+    return tuple(ch)
+
+
+#: the sensing channels stored per node (SI units: m, m/s, fraction); z_L3_340 is notebook 02's choice
+CHANNELS = _channels()
+CHANNEL_NAMES = tuple(c.name for c in CHANNELS)
+
+
+# ---------------------------------------------------------------------------- hidden parameters
+def hidden_parameters(robots) -> tuple[np.ndarray, tuple]:
+    """The robots' true fabrication/terrain parameters as a matrix ``(n, 45)`` plus column names.
+
+    These are what the robot cannot sense: the upper bound of the sensing study clusters on them.
+    """
+    import math
+
+    rows, names = [], None
+    for r in robots:
+        v, t, b = r.variation, r.terrain, r.body
+        cols = {}
+        for fld in ("ei_scale", "foot_mass_scale", "alpha_offset_rad", "beta_offset_rad", "gain_scale",
+                    "damping_scale", "root_height_offset_m"):
+            for i, x in enumerate(getattr(v, fld)):
+                cols[f"{fld}[{i}]"] = float(x)
+        cols["chassis_mass_kg"] = b.chassis_mass_kg
+        cols["com_offset_x_m"] = b.com_offset_x_m
+        cols["com_offset_y_m"] = b.com_offset_y_m
+        cols["mu_static"] = t.mu_static
+        cols["mu_kinetic"] = t.mu_kinetic
+        cols["restitution"] = t.restitution
+        cols["log10_normal_stiffness"] = math.log10(t.normal_stiffness_n_m)
+        cols["slope_rad"] = t.slope_rad
+        cols["roughness_rms_m"] = t.roughness_rms_m
+        cols["roughness_corr_m"] = t.roughness_corr_m
+        names = tuple(cols)
+        rows.append(list(cols.values()))
+    return np.asarray(rows, dtype=float), names
+
+
+# ---------------------------------------------------------------------------- building
+def pool_robots(pool: str):
+    """The robots of ``pool`` (a key of :data:`POOLS`), regenerated from its seed."""
+    from .swarm import sample_swarm
+
+    if pool not in POOLS:
+        raise ValueError(f"pool={pool!r}: valid pools are {sorted(POOLS)}")
+    diversity, n, seed = POOLS[pool]
+    return sample_swarm(n, np.random.default_rng(seed), diversity=diversity)
+
+
+def _simulate_nodes(robots, freqs, duties):
+    """Speed (n_nodes,) and channels (n_nodes, C) of robots[i] at (freqs[i], duties[i]); NaN if diverged."""
+    from .model.sim import SimulationDiverged, walking_speed
+
+    try:
+        det = walking_speed(robots, freqs, duties, return_details=True)
+    except SimulationDiverged:
+        if len(robots) == 1:
+            return np.array([np.nan]), np.full((1, len(CHANNELS)), np.nan)
+        h = len(robots) // 2
+        s1, c1 = _simulate_nodes(robots[:h], freqs[:h], duties[:h])
+        s2, c2 = _simulate_nodes(robots[h:], freqs[h:], duties[h:])
+        return np.concatenate([s1, s2]), np.concatenate([c1, c2])
+    return det.speed_mm_s, np.column_stack([c(det) for c in CHANNELS])
+
+
+def _atlas_cell(config, rng):
+    """Sweep cell: robots ``start:stop`` of a pool on the whole grid (``rng`` unused: deterministic)."""
+    import pandas as pd
+
+    robots = pool_robots(config["pool"])[config["start"]:config["stop"]]
+    nf, nd = ATLAS_FREQS_HZ.size, ATLAS_DUTIES.size
+    ri, fi, di = np.meshgrid(np.arange(len(robots)), np.arange(nf), np.arange(nd), indexing="ij")
+    ri, fi, di = ri.ravel(), fi.ravel(), di.ravel()
+    speed, chan = _simulate_nodes([robots[i] for i in ri], ATLAS_FREQS_HZ[fi], ATLAS_DUTIES[di])
+    out = pd.DataFrame({"robot": ri + config["start"], "fi": fi, "di": di, "speed_mm_s": speed})
+    for j, name in enumerate(CHANNEL_NAMES):
+        out[name] = chan[:, j]
+    return out
+
+
+def atlas_path(pool: str, directory=None) -> Path:
+    return Path(directory or ATLAS_DIR) / f"{pool}.npz"
+
+
+def build_atlas(pool: str, *, directory=None, cache_dir=None, robots_per_cell: int = 4, n_jobs: int = 1,
+                progress: bool = True, stop: int | None = None) -> Path:
+    """Simulate ``pool`` on the grid and write ``<directory>/<pool>.npz``; resumable via ``cache_dir``.
+
+    ``stop`` limits the build to the first robots (for tests). Returns the path written.
+    """
+    from .sweep import run_sweep
+
+    if pool not in POOLS:
+        raise ValueError(f"pool={pool!r}: valid pools are {sorted(POOLS)}")
+    diversity, n, seed = POOLS[pool]
+    n = n if stop is None else min(n, check_int(stop, "stop", low=1))
+    k = check_int(robots_per_cell, "robots_per_cell", low=1)
+    configs = [{"pool": pool, "start": a, "stop": min(a + k, n)} for a in range(0, n, k)]
+    cache_dir = cache_dir or (Path(directory or ATLAS_DIR) / "cache" / pool)
+    t0 = time.perf_counter()
+    table = run_sweep(_atlas_cell, configs, [0], cache_dir=cache_dir, n_jobs=n_jobs,
+                      progress=progress, version=ATLAS_VERSION, cell_id="hexlib.atlas:_atlas_cell")
+    nf, nd = ATLAS_FREQS_HZ.size, ATLAS_DUTIES.size
+    speed = np.full((n, nf, nd), np.nan)
+    chan = np.full((n, nf, nd, len(CHANNELS)), np.nan)
+    r, fi, di = table["robot"].to_numpy(), table["fi"].to_numpy(), table["di"].to_numpy()
+    speed[r, fi, di] = table["speed_mm_s"].to_numpy()
+    chan[r, fi, di, :] = table[list(CHANNEL_NAMES)].to_numpy()
+    valid = np.all(np.isfinite(speed), axis=(1, 2)) & np.all(np.isfinite(chan), axis=(1, 2, 3))
+    hidden, hidden_names = hidden_parameters(pool_robots(pool)[:n])
+    meta = {
+        "pool": pool, "diversity": diversity, "seed": seed, "n_robots": n, "version": ATLAS_VERSION,
+        "channels": list(CHANNEL_NAMES), "hidden_names": list(hidden_names),
+        "n_invalid": int((~valid).sum()), "build_seconds_this_call": round(time.perf_counter() - t0, 1),
+        "settings": "hexlib.model.sim.SimSettings() defaults (paper timeline)",
+    }
+    atlas = Atlas(pool=pool, diversity=diversity, frequency_hz=ATLAS_FREQS_HZ.copy(),
+                  duty_cycle=ATLAS_DUTIES.copy(), speed_mm_s=speed, channels=chan,
+                  channel_names=CHANNEL_NAMES, valid=valid, hidden=hidden, hidden_names=hidden_names,
+                  meta=meta)
+    return save_atlas(atlas, atlas_path(pool, directory))
+
+
+def save_atlas(atlas: "Atlas", path) -> Path:
+    """Write an atlas as a compressed ``.npz`` (channels as float32, speeds as float64)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    meta = dict(atlas.meta, pool=atlas.pool, diversity=atlas.diversity, channels=list(atlas.channel_names),
+                hidden_names=list(atlas.hidden_names))
+    # channels as float32 keep the files small (the sensing features need ~4 significant digits);
+    # speeds stay float64 so tests can compare them bit for bit with fresh simulations
+    np.savez_compressed(path, speed_mm_s=atlas.speed_mm_s, channels=np.asarray(atlas.channels, np.float32),
+                        valid=atlas.valid, hidden=atlas.hidden, frequency_hz=atlas.frequency_hz,
+                        duty_cycle=atlas.duty_cycle, meta=np.array(json.dumps(meta)))
+    return path
+
+
+# ---------------------------------------------------------------------------- loading
+@dataclass(frozen=True)
+class Atlas:
+    """Tabulated landscapes of one pool: ``speed_mm_s[robot, fi, di]``, ``channels[robot, fi, di, c]``."""
+
+    pool: str
+    diversity: float
+    frequency_hz: np.ndarray
+    duty_cycle: np.ndarray
+    speed_mm_s: np.ndarray
+    channels: np.ndarray
+    channel_names: tuple
+    valid: np.ndarray
+    hidden: np.ndarray
+    hidden_names: tuple
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def n_robots(self) -> int:
+        return int(self.speed_mm_s.shape[0])
+
+    @property
+    def valid_robots(self) -> np.ndarray:
+        return np.flatnonzero(self.valid)
+
+    def oracle_speed_mm_s(self, robots=None) -> np.ndarray:
+        """Each robot's best speed over the grid (exact maximum of its tabulated landscape)."""
+        idx = self._idx(robots)
+        return self.speed_mm_s[idx].reshape(idx.size, -1).max(axis=1)
+
+    def oracle_params(self, robots=None) -> np.ndarray:
+        """(n, 2) frequency_hz, duty_cycle of each robot's best node."""
+        idx = self._idx(robots)
+        flat = self.speed_mm_s[idx].reshape(idx.size, -1).argmax(axis=1)
+        fi, di = np.unravel_index(flat, self.speed_mm_s.shape[1:])
+        return np.column_stack([self.frequency_hz[fi], self.duty_cycle[di]])
+
+    def channel_index(self, name: str) -> int:
+        if name not in self.channel_names:
+            raise ValueError(f"channel {name!r} is not in the atlas; valid channels are {self.channel_names}")
+        return self.channel_names.index(name)
+
+    def draw_swarm(self, n_robots: int, rng: np.random.Generator) -> np.ndarray:
+        """Indices of ``n_robots`` distinct valid robots drawn without replacement.
+
+        A pool of one robot (diversity 0) returns that robot ``n_robots`` times: identical robots.
+        """
+        n_robots = check_int(n_robots, "n_robots", low=1)
+        check_generator(rng)
+        v = self.valid_robots
+        if v.size == 1:
+            return np.repeat(v, n_robots)
+        if n_robots > v.size:
+            raise ValueError(f"n_robots={n_robots} exceeds the {v.size} valid robots of pool {self.pool!r}")
+        return np.sort(rng.choice(v, size=n_robots, replace=False))
+
+    def _idx(self, robots):
+        if robots is None:
+            return np.arange(self.n_robots)
+        idx = np.asarray(robots, dtype=int).ravel()
+        if idx.size and (idx.min() < 0 or idx.max() >= self.n_robots):
+            raise ValueError(f"robot indices must be in [0, {self.n_robots - 1}]")
+        return idx
+
+
+def synthetic_atlas(n_robots: int, rng: np.random.Generator, pool: str = "synthetic",
+                    diversity: float = 1.0) -> Atlas:
+    """A cheap stand-in atlas (no simulation) for tests and examples: two robot families.
+
+    Robot ``i`` of family ``c`` (``i % 2``) has one Gaussian speed bump whose centre is the family's
+    centre plus ``diversity`` times a small per-robot shift; every channel is the family label plus
+    noise, so clustering on the channels can recover the families. Not physical.
+    """
+    n_robots = check_int(n_robots, "n_robots", low=1)
+    check_generator(rng)
+    diversity = check_real(diversity, "diversity", low=0.0)
+    f, d = ATLAS_FREQS_HZ, ATLAS_DUTIES
+    fam = np.arange(n_robots) % 2
+    centre = np.array([[250.0, 0.3], [800.0, 0.7]])[fam] + diversity * rng.normal(0, [20.0, 0.03], (n_robots, 2))
+    peak = 3.0 + diversity * rng.uniform(-1, 1, n_robots)
+    F, D = np.meshgrid(f, d, indexing="ij")
+    speed = peak[:, None, None] * np.exp(-(((F[None] - centre[:, 0, None, None]) / 120.0) ** 2
+                                           + ((D[None] - centre[:, 1, None, None]) / 0.2) ** 2))
+    chan = fam[:, None, None, None] + 0.1 * rng.standard_normal((n_robots, f.size, d.size, len(CHANNELS)))
+    hidden = np.column_stack([fam + 0.1 * rng.standard_normal(n_robots), rng.standard_normal(n_robots)])
+    return Atlas(pool=pool, diversity=diversity, frequency_hz=f.copy(), duty_cycle=d.copy(), speed_mm_s=speed,
+                 channels=chan, channel_names=CHANNEL_NAMES, valid=np.ones(n_robots, bool), hidden=hidden,
+                 hidden_names=("family", "noise"), meta={"synthetic": True, "family": fam.tolist()})
+
+
+_CACHE: dict = {}
+
+
+def load_atlas(pool: str = "d1.0", directory=None) -> Atlas:
+    """Load ``data/atlas/<pool>.npz`` (built by ``python -m hexlib.atlas build --pool <pool>``)."""
+    path = atlas_path(pool, directory)
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing: build it with `python -m hexlib.atlas build --pool {pool}`")
+    key = (str(path), path.stat().st_mtime_ns)
+    if key not in _CACHE:
+        with np.load(path) as z:
+            meta = json.loads(str(z["meta"]))
+            _CACHE[key] = Atlas(
+                pool=pool, diversity=float(meta["diversity"]), frequency_hz=z["frequency_hz"],
+                duty_cycle=z["duty_cycle"], speed_mm_s=z["speed_mm_s"],
+                channels=z["channels"].astype(float), channel_names=tuple(meta["channels"]),
+                valid=z["valid"], hidden=z["hidden"], hidden_names=tuple(meta["hidden_names"]), meta=meta)
+    return _CACHE[key]
+
+
+def atlas_digest(atlas: Atlas) -> str:
+    """Short sha256 of the stored speeds (identifies the data a study ran on)."""
+    return hashlib.sha256(np.ascontiguousarray(atlas.speed_mm_s).tobytes()).hexdigest()[:12]
+
+
+# ---------------------------------------------------------------------------- objective
+def _bilinear(grid_f, grid_d, table, f, d):
+    """Bilinear interpolation of table[r, fi, di, ...] at (f[r], d[r]) for r = 0..n-1."""
+    fi = np.clip(np.searchsorted(grid_f, f, side="right") - 1, 0, grid_f.size - 2)
+    di = np.clip(np.searchsorted(grid_d, d, side="right") - 1, 0, grid_d.size - 2)
+    tf = (f - grid_f[fi]) / (grid_f[fi + 1] - grid_f[fi])
+    td = (d - grid_d[di]) / (grid_d[di + 1] - grid_d[di])
+    r = np.arange(f.size)
+    extra = (None,) * (table.ndim - 3)
+    tf_ = tf[(slice(None),) + extra]
+    td_ = td[(slice(None),) + extra]
+    return ((1 - tf_) * (1 - td_) * table[r, fi, di] + tf_ * (1 - td_) * table[r, fi + 1, di]
+            + (1 - tf_) * td_ * table[r, fi, di + 1] + tf_ * td_ * table[r, fi + 1, di + 1])
+
+
+class AtlasObjective(SwarmObjective):
+    """A swarm of tabulated robots: speed and sensing by bilinear interpolation of an :class:`Atlas`.
+
+    Parameters
+    ----------
+    atlas : Atlas
+    robots : sequence of int
+        Pool indices of the swarm's robots (repeats allowed: identical robots).
+    feature : None, str, sequence of str, "hidden" or "landscape"
+        Sensing returned with ``need_feature``: one channel name (e.g. ``"z_L3_340"``), several
+        (an ``(n, k)`` feature), ``"hidden"`` (the robots' true fabrication/terrain parameters,
+        standardised over the pool; an upper bound no real robot has) or ``"landscape"`` (each
+        robot's whole tabulated speed landscape: the similarity the clustering is trying to guess).
+    noise_mm_s : float >= 0
+        Standard deviation of the outside observer's Gaussian speed-measurement noise (mm/s).
+
+    The search box must lie inside the atlas grid; by default it is :data:`DEFAULT_BOUNDS`, the
+    optimisers' box, which coincides with the grid (50-1000 Hz, 0.1-0.9).
+    """
+
+    def __init__(self, atlas: Atlas, robots, feature=None, noise_mm_s: float = 0.0):
+        super().__init__(noise_mm_s=noise_mm_s)
+        if not isinstance(atlas, Atlas):
+            raise ValueError(f"atlas must be a hexlib.atlas.Atlas, got {type(atlas).__name__}")
+        self.atlas = atlas
+        self.robots = atlas._idx(robots)
+        if self.robots.size == 0:
+            raise ValueError("robots must hold at least one pool index")
+        if not np.all(atlas.valid[self.robots]):
+            raise ValueError(f"robots {self.robots[~atlas.valid[self.robots]].tolist()} are not valid in the atlas")
+        for name, (lo, hi) in DEFAULT_BOUNDS.items():
+            g = atlas.frequency_hz if name == "frequency_hz" else atlas.duty_cycle
+            if lo < g[0] - 1e-12 or hi > g[-1] + 1e-12:
+                raise ValueError(f"the atlas grid {g[0]}..{g[-1]} does not cover the {name} bounds {lo}..{hi}")
+        self.feature = feature
+        self._feature_table = None
+        self._static_feature = None
+        if feature is None:
+            pass
+        elif isinstance(feature, str) and feature == "hidden":
+            h = atlas.hidden[atlas.valid]
+            sd = h.std(axis=0)
+            keep = sd > 0
+            if not np.any(keep):
+                raise ValueError("feature='hidden' needs robots that differ (the pool has diversity 0)")
+            self._static_feature = (atlas.hidden[self.robots][:, keep] - h.mean(axis=0)[keep]) / sd[keep]
+        elif isinstance(feature, str) and feature == "landscape":
+            self._static_feature = atlas.speed_mm_s[self.robots].reshape(self.robots.size, -1)
+        else:
+            names = [feature] if isinstance(feature, str) else list(feature)
+            if not names:
+                raise ValueError("feature must name at least one channel")
+            idx = [atlas.channel_index(n) for n in names]
+            self._feature_table = atlas.channels[self.robots][..., idx]
+            if len(idx) == 1:
+                self._feature_table = self._feature_table[..., 0]
+        self._speed_table = atlas.speed_mm_s[self.robots]
+
+    @property
+    def n_robots(self) -> int:
+        return int(self.robots.size)
+
+    @property
+    def has_feature(self) -> bool:
+        return self.feature is not None
+
+    def oracle_speed_mm_s(self) -> np.ndarray:
+        """Each swarm member's best tabulated speed (noise-free)."""
+        return self.atlas.oracle_speed_mm_s(self.robots)
+
+    def true_speed(self, frequency_hz, duty_cycle) -> np.ndarray:
+        """Noise-free speed at the given parameters (not counted as trials: for scoring only)."""
+        n = self.n_robots
+        f = _as_param_array(frequency_hz, "frequency_hz", n, self.bounds["frequency_hz"])
+        d = _as_param_array(duty_cycle, "duty_cycle", n, self.bounds["duty_cycle"])
+        return _bilinear(self.atlas.frequency_hz, self.atlas.duty_cycle, self._speed_table, f, d)
+
+    def _speed(self, frequency_hz, duty_cycle, need_feature):
+        g_f, g_d = self.atlas.frequency_hz, self.atlas.duty_cycle
+        speed = _bilinear(g_f, g_d, self._speed_table, frequency_hz, duty_cycle)
+        feat = None
+        if need_feature:
+            if self._static_feature is not None:
+                feat = self._static_feature
+            else:
+                feat = _bilinear(g_f, g_d, self._feature_table, frequency_hz, duty_cycle)
+        return speed, feat
+
+    def subset(self, robots) -> "AtlasObjective":
+        idx = np.asarray(robots, dtype=int).ravel()
+        return AtlasObjective(self.atlas, self.robots[idx], feature=self.feature, noise_mm_s=self.noise_mm_s)
+
+    def __repr__(self):
+        return (f"AtlasObjective(pool={self.atlas.pool!r}, n_robots={self.n_robots}, "
+                f"feature={self.feature!r}, noise_mm_s={self.noise_mm_s})")
+
+
+# ---------------------------------------------------------------------------- CLI
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m hexlib.atlas", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    b = sub.add_parser("build", help="simulate a pool on the grid (resumable)")
+    b.add_argument("--pool", action="append", choices=sorted(POOLS), help="pool(s); default: all")
+    b.add_argument("--robots-per-cell", type=int, default=4)
+    b.add_argument("--n-jobs", type=int, default=1, help="joblib workers (each uses numba threads)")
+    i = sub.add_parser("info", help="describe the stored atlases")
+    args = p.parse_args(argv)
+    if args.cmd == "build":
+        for pool in args.pool or list(POOLS):
+            path = build_atlas(pool, robots_per_cell=args.robots_per_cell, n_jobs=args.n_jobs)
+            print(f"wrote {path}")
+    else:
+        for pool in POOLS:
+            try:
+                a = load_atlas(pool)
+            except FileNotFoundError as e:
+                print(e)
+                continue
+            print(f"{pool}: {a.n_robots} robots ({a.valid.sum()} valid), diversity {a.diversity}, "
+                  f"grid {a.frequency_hz.size} x {a.duty_cycle.size}, digest {atlas_digest(a)}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,239 @@
+"""Studies beyond the paper (notebooks 06+): one sweep cell per (configuration, seed) and the statistics.
+
+A cell (:func:`study_cell`) draws a swarm of tabulated robots from an atlas pool
+(:mod:`hexlib.atlas`), runs one optimiser for ``n_iter`` trials per robot from random initial
+positions and returns one row per iteration with:
+
+* ``mean_speed_mm_s`` - mean *measured* speed of the current trials (what the paper plots; it includes
+  the observation noise);
+* ``mean_true_speed_mm_s`` - the same trials without noise;
+* ``mean_deployed_mm_s`` - mean true speed at each robot's personal best so far, i.e. what the swarm
+  would walk at if the search stopped now (the number that matters to a user);
+* ``frac_oracle`` - ``sum(deployed) / sum(oracle)`` over the swarm, the oracle being each robot's
+  best tabulated speed; ``mean_regret_mm_s`` - mean of ``oracle - deployed``.
+
+Every algorithm gets the same budget: ``n_iter`` trials per robot, iteration 0 being the shared
+initial trial. The random stream of a cell is split as ``swarm, init, run = rng.spawn(3)`` in that
+order for every configuration, so for a given seed all configurations that use the same pool and
+swarm size optimise *the same robots from the same start* (paired comparisons).
+
+Configurations are flat dicts built by :func:`study_config` (so every sweep table has the same
+columns); statistics over seeds are in :func:`confidence_band` and :func:`paired_comparison`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from .atlas import CHANNEL_NAMES, AtlasObjective, load_atlas
+from .optimize import (ClusteredParticleSwarm, IndividualAlgorithm, ParticleSwarm, PopulationAlgorithm,
+                       RandomSearch, SearchSpace, SimulatedAnnealing, initial_positions)
+from .optimize._validation import check_choice, check_generator, check_int, check_real
+
+__all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "make_optimizer", "final_values",
+           "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE"]
+
+ALGORITHMS = ("pso", "cpso", "sa", "random", "individual", "population")
+
+#: the sensing channel chosen in notebook 02 (mean foot height of L3 at 340 deg)
+PAPER_FEATURE = "z_L3_340"
+_FOOT_CHANNELS = tuple(c for c in CHANNEL_NAMES if c not in ("contact_fraction", "mean_height_m"))
+
+#: sensing variant -> (feature given to the objective, w_ss); "none" means plain PSO (no clustering)
+SENSING = {
+    "speed": (PAPER_FEATURE, 0.0),                 # clustering on measured speed only
+    "feature": (PAPER_FEATURE, 1.0),               # the paper: speed + one foot-height feature
+    "legs6": (tuple(c for c in CHANNEL_NAMES if c.endswith("_340") and c.startswith("z_")), 1.0),
+    "foot_all": (_FOOT_CHANNELS, 1.0),             # 15 foot channels: heights, velocities, scatter
+    "hidden": ("hidden", 1.0),                     # true fabrication/terrain parameters (upper bound)
+    "landscape": ("landscape", 1.0),               # each robot's whole tabulated landscape (upper bound)
+}
+
+_DEFAULTS = dict(
+    label=None, algorithm="pso", pool="d1.0", n_robots=50, n_iter=50, sensing="feature", noise_mm_s=0.0,
+    w_swarm=0.4, w_self=0.2, w_inertia=0.1, w_group=0.8, max_group=10, recluster_every=None,
+)
+
+
+def study_config(**kw) -> dict:
+    """A complete, validated study configuration (defaults: Table I weights, 50 robots x 50 trials)."""
+    unknown = set(kw) - set(_DEFAULTS)
+    if unknown:
+        raise ValueError(f"unknown configuration keys {sorted(unknown)}; valid keys are {sorted(_DEFAULTS)}")
+    c = dict(_DEFAULTS, **kw)
+    check_choice(c["algorithm"], "algorithm", ALGORITHMS)
+    check_choice(c["sensing"], "sensing", tuple(SENSING))
+    check_int(c["n_robots"], "n_robots", low=1)
+    check_int(c["n_iter"], "n_iter", low=1)
+    check_real(c["noise_mm_s"], "noise_mm_s", low=0.0)
+    check_int(c["max_group"], "max_group", low=1)
+    if c["recluster_every"] is not None:
+        check_int(c["recluster_every"], "recluster_every", low=1)
+    if c["label"] is None:
+        c["label"] = c["algorithm"] if c["algorithm"] != "cpso" else f"cpso[{c['sensing']}]"
+    return c
+
+
+def make_optimizer(config: dict):
+    """The optimiser a configuration names, with its weights."""
+    a = config["algorithm"]
+    if a == "pso":
+        return ParticleSwarm(w_swarm=config["w_swarm"], w_self=config["w_self"], w_inertia=config["w_inertia"])
+    if a == "cpso":
+        return ClusteredParticleSwarm(
+            w_swarm=config["w_swarm"], w_self=config["w_self"], w_inertia=config["w_inertia"],
+            w_group=config["w_group"], max_group=config["max_group"], w_ss=SENSING[config["sensing"]][1],
+            recluster_every=config["recluster_every"])
+    if a == "sa":
+        return SimulatedAnnealing()
+    if a == "random":
+        return RandomSearch()
+    if a == "individual":
+        return IndividualAlgorithm()
+    if a == "population":
+        return PopulationAlgorithm()
+    raise ValueError(f"algorithm={a!r}: valid values are {ALGORITHMS}")
+
+
+def study_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
+    """One optimiser run on one swarm drawn from the atlas (see module docstring for the columns)."""
+    check_generator(rng)
+    config = study_config(**config)
+    swarm_rng, init_rng, run_rng = rng.spawn(3)
+    atlas = load_atlas(config["pool"])
+    robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
+    feature = SENSING[config["sensing"]][0] if config["algorithm"] == "cpso" else None
+    objective = AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"])
+    optimizer = make_optimizer(config)
+    space = getattr(optimizer, "space", None) or SearchSpace()
+    init = initial_positions(space, objective.n_robots, init_rng)
+    res = optimizer.run(objective, config["n_iter"], rng=run_rng, init=init, progress=False)
+    h = res.history
+    n = objective.n_robots
+    oracle = objective.oracle_speed_mm_s()
+    rows = []
+    for k, g in h.groupby("iteration", sort=True):
+        g = g.sort_values("robot")
+        true_now = objective.true_speed(g["frequency_hz"].to_numpy(), g["duty_cycle"].to_numpy())
+        deployed = objective.true_speed(g["best_frequency_hz"].to_numpy(), g["best_duty_cycle"].to_numpy())
+        rows.append({
+            "iteration": int(k), "trials_per_robot": int(k) + 1,
+            "mean_speed_mm_s": float(g["speed_mm_s"].mean()),
+            "mean_true_speed_mm_s": float(true_now.mean()),
+            "mean_deployed_mm_s": float(deployed.mean()),
+            "frac_oracle": float(deployed.sum() / oracle.sum()),
+            "mean_regret_mm_s": float((oracle - deployed).mean()),
+            "mean_oracle_mm_s": float(oracle.mean()),
+        })
+    out = pd.DataFrame(rows)
+    if res.groups_ is not None:
+        out["n_groups"] = int(np.unique(res.groups_).size)
+    else:
+        out["n_groups"] = 1 if config["algorithm"] == "pso" else n
+    return out
+
+
+# ============================================================================ statistics over seeds
+def final_values(table: pd.DataFrame, metric: str, iteration: int | None = None, by="label") -> pd.DataFrame:
+    """One row per (``by``, seed): ``metric`` at ``iteration`` (default: the last one of each run)."""
+    if metric not in table.columns:
+        raise ValueError(f"metric={metric!r} is not a column; valid: {sorted(table.columns)}")
+    by = [by] if isinstance(by, str) else list(by)
+    if iteration is None:
+        last = table.groupby(by + ["seed"])["iteration"].transform("max")
+        sel = table[table["iteration"] == last]
+    else:
+        sel = table[table["iteration"] == int(iteration)]
+        if sel.empty:
+            raise ValueError(f"iteration={iteration} is not in the table (0..{table['iteration'].max()})")
+    return sel[by + ["seed", metric]].reset_index(drop=True)
+
+
+def confidence_band(table: pd.DataFrame, metric: str, by="label", level: float = 0.95) -> pd.DataFrame:
+    """Mean of ``metric`` over seeds per iteration, with a Student-t confidence interval."""
+    check_real(level, "level", low=0.0, high=1.0, low_open=True, high_open=True)
+    by = [by] if isinstance(by, str) else list(by)
+    g = table.groupby(by + ["iteration"])[metric]
+    out = g.agg(["mean", "std", "count"]).reset_index()
+    t = stats.t.ppf(0.5 + level / 2, np.maximum(out["count"] - 1, 1))
+    half = np.where(out["count"] > 1, t * out["std"] / np.sqrt(out["count"]), np.nan)
+    out["lo"] = out["mean"] - half
+    out["hi"] = out["mean"] + half
+    return out
+
+
+def _bootstrap_mean_ci(x, rng, n_boot, level):
+    idx = rng.integers(0, x.size, size=(n_boot, x.size))
+    means = x[idx].mean(axis=1)
+    a = (1 - level) / 2
+    return float(np.quantile(means, a)), float(np.quantile(means, 1 - a))
+
+
+def _wilson(k, n, level):
+    if n == 0:
+        return (math.nan, math.nan)
+    z = stats.norm.ppf(0.5 + level / 2)
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (c - h, c + h)
+
+
+def paired_comparison(table: pd.DataFrame, metric: str, a: str, b: str, *, rng: np.random.Generator,
+                      by: str = "label", iteration: int | None = None, n_boot: int = 10000,
+                      level: float = 0.95) -> dict:
+    """Paired ``b - a`` over seeds: mean difference, bootstrap CI, Wilcoxon and t tests, P(b beats a).
+
+    Rows are paired by seed (same swarm and start, see :func:`study_cell`); only seeds present for
+    both labels count. ``rng`` drives the bootstrap (percentile interval of the mean difference).
+    """
+    check_generator(rng)
+    n_boot = check_int(n_boot, "n_boot", low=100)
+    fv = final_values(table, metric, iteration, by=by)
+    wide = fv.pivot(index="seed", columns=by, values=metric)
+    for lab in (a, b):
+        if lab not in wide.columns:
+            raise ValueError(f"{by}={lab!r} is not in the table; valid: {sorted(wide.columns)}")
+    pair = wide[[a, b]].dropna()
+    if len(pair) < 2:
+        raise ValueError(f"need at least 2 paired seeds, got {len(pair)}")
+    d = (pair[b] - pair[a]).to_numpy()
+    lo, hi = _bootstrap_mean_ci(d, rng, n_boot, level)
+    # Wilcoxon signed-rank drops zero differences; undefined when every difference is zero
+    p_w = float(stats.wilcoxon(d).pvalue) if np.any(d != 0) else math.nan
+    p_t = float(stats.ttest_1samp(d, 0.0).pvalue) if np.std(d) > 0 else math.nan
+    wins = int((d > 0).sum())
+    wl, wh = _wilson(wins, d.size, level)
+    return {
+        "metric": metric, "a": a, "b": b, "n_seeds": int(d.size),
+        "mean_a": float(pair[a].mean()), "mean_b": float(pair[b].mean()),
+        "mean_diff": float(d.mean()), "ci_lo": lo, "ci_hi": hi,
+        "rel_diff": float(d.mean() / pair[a].mean()) if pair[a].mean() != 0 else math.nan,
+        "p_wilcoxon": p_w, "p_ttest": p_t,
+        "prob_b_better": wins / d.size, "prob_ci_lo": wl, "prob_ci_hi": wh,
+    }
+
+
+def summarise_final(table: pd.DataFrame, metrics, by="label", iteration: int | None = None,
+                    level: float = 0.95) -> pd.DataFrame:
+    """Mean and t-interval over seeds of each metric at the final (or given) iteration, per ``by``."""
+    metrics = [metrics] if isinstance(metrics, str) else list(metrics)
+    by_l = [by] if isinstance(by, str) else list(by)
+    frames = []
+    for m in metrics:
+        fv = final_values(table, m, iteration, by=by_l)
+        g = fv.groupby(by_l)[m].agg(["mean", "std", "count"]).reset_index()
+        t = stats.t.ppf(0.5 + level / 2, np.maximum(g["count"] - 1, 1))
+        half = np.where(g["count"] > 1, t * g["std"] / np.sqrt(g["count"]), np.nan)
+        g = g.rename(columns={"mean": f"{m}", "std": f"{m}_sd", "count": "n_seeds"})
+        g[f"{m}_lo"] = g[m] - half
+        g[f"{m}_hi"] = g[m] + half
+        frames.append(g.set_index(by_l))
+    out = pd.concat(frames, axis=1)
+    out = out.loc[:, ~out.columns.duplicated()]
+    return out.reset_index()
