@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv reproduce publish test bench lab clean
+.PHONY: help venv reproduce publish test bench lab clean atlas
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -106,6 +106,18 @@ build/notebooks/%.ipynb: notebooks/%.ipynb $(SRC_STAMP) | $(STAMP)
 # earlier notebooks (also under `make -j`).
 _prev :=
 $(foreach nb,$(EXECUTED),$(if $(_prev),$(eval $(nb): $(_prev)))$(eval _prev := $(nb)))
+
+# Landscape atlas (input of notebooks 06+): every robot of each pool simulated once on the
+# frequency x duty-cycle grid.  Committed under data/atlas/; built here only if a file is missing
+# (~55 min for all pools on 2 cores; resumable: finished cells are cached in data/atlas/cache/).
+# A stale atlas (model changed since) is caught by tests/test_atlas.py, which re-simulates nodes.
+ATLAS_POOLS := d1.0 d2.0 d0.5 d0.0
+ATLAS_FILES := $(patsubst %,data/atlas/%.npz,$(ATLAS_POOLS))
+data/atlas/%.npz: | $(STAMP)
+	$(BIN)/python -m hexlib.atlas build --pool $*
+$(EXECUTED): | $(ATLAS_FILES)
+
+atlas: $(ATLAS_FILES) ## Build missing landscape atlases data/atlas/*.npz (python -m hexlib.atlas build)
 
 build/html/%.html: build/notebooks/%.ipynb | $(STAMP)
 	@mkdir -p $(@D)

@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,7 +49,8 @@ __all__ = [
 ATLAS_FREQS_HZ = np.arange(50.0, 1000.0 + 1e-9, 25.0)          # 39 nodes, Hz
 ATLAS_DUTIES = np.round(np.arange(0.1, 0.9 + 1e-9, 0.1), 10)   # 9 nodes
 ATLAS_VERSION = "atlas-v1"
-ATLAS_DIR = Path(__file__).resolve().parent.parent / "data" / "atlas"
+#: where the pools live; ``HEXLIB_ATLAS_DIR`` overrides it (e.g. a shared file system on a cluster)
+ATLAS_DIR = Path(os.environ.get("HEXLIB_ATLAS_DIR") or Path(__file__).resolve().parent.parent / "data" / "atlas")
 
 #: name -> (diversity, n_robots, seed).  d0.0 has one robot: with diversity 0 every robot is the
 #: nominal robot on the nominal terrain, so one landscape describes the whole swarm.
@@ -172,10 +174,12 @@ def atlas_path(pool: str, directory=None) -> Path:
 
 
 def build_atlas(pool: str, *, directory=None, cache_dir=None, robots_per_cell: int = 4, n_jobs: int = 1,
-                progress: bool = True, stop: int | None = None) -> Path:
+                backend=None, progress: bool = True, stop: int | None = None) -> Path:
     """Simulate ``pool`` on the grid and write ``<directory>/<pool>.npz``; resumable via ``cache_dir``.
 
-    ``stop`` limits the build to the first robots (for tests). Returns the path written.
+    Cells of ``robots_per_cell`` robots go through :func:`hexlib.sweep.run_sweep` (``n_jobs``,
+    ``backend`` as there, e.g. ``backend="dask"`` on a cluster). ``stop`` limits the build to the
+    first robots (for tests). Returns the path written.
     """
     from .sweep import run_sweep
 
@@ -187,7 +191,7 @@ def build_atlas(pool: str, *, directory=None, cache_dir=None, robots_per_cell: i
     configs = [{"pool": pool, "start": a, "stop": min(a + k, n)} for a in range(0, n, k)]
     cache_dir = cache_dir or (Path(directory or ATLAS_DIR) / "cache" / pool)
     t0 = time.perf_counter()
-    table = run_sweep(_atlas_cell, configs, [0], cache_dir=cache_dir, n_jobs=n_jobs,
+    table = run_sweep(_atlas_cell, configs, [0], cache_dir=cache_dir, n_jobs=n_jobs, backend=backend,
                       progress=progress, version=ATLAS_VERSION, cell_id="hexlib.atlas:_atlas_cell")
     nf, nd = ATLAS_FREQS_HZ.size, ATLAS_DUTIES.size
     speed = np.full((n, nf, nd), np.nan)
@@ -459,12 +463,23 @@ def main(argv=None):
     b.add_argument("--pool", action="append", choices=sorted(POOLS), help="pool(s); default: all")
     b.add_argument("--robots-per-cell", type=int, default=4)
     b.add_argument("--n-jobs", type=int, default=1, help="joblib workers (each uses numba threads)")
+    b.add_argument("--backend", default=None, help="joblib backend, e.g. 'loky' (default: serial cells)")
+    b.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786): run on that cluster")
     i = sub.add_parser("info", help="describe the stored atlases")
     args = p.parse_args(argv)
     if args.cmd == "build":
+        client = None
+        if args.scheduler:
+            from distributed import Client
+
+            client = Client(args.scheduler)  # becomes the default client of joblib's Dask backend
+            args.backend = "dask"
         for pool in args.pool or list(POOLS):
-            path = build_atlas(pool, robots_per_cell=args.robots_per_cell, n_jobs=args.n_jobs)
+            path = build_atlas(pool, robots_per_cell=args.robots_per_cell, n_jobs=args.n_jobs,
+                               backend=args.backend)
             print(f"wrote {path}")
+        if client is not None:
+            client.close()
     else:
         for pool in POOLS:
             try:

@@ -451,3 +451,34 @@ def plot_feature_heatmap(scan, ax=None, measure="z", value="abs_rho", leg_names=
     ax.set_ylabel("Leg")
     ax.figure.colorbar(im, ax=ax, label=f"|Spearman rho| with speed ({measure})" if value == "abs_rho" else value)
     return ax
+
+
+def plot_bands(band, ax=None, labels=None, value="mean", lo="lo", hi="hi", by="label", x="iteration",
+               names=None, alpha=0.2):
+    """Mean over seeds with its confidence band, one line per ``by`` value (from ``studies.confidence_band``)."""
+    ax = _axes(ax)
+    labels = list(dict.fromkeys(band[by])) if labels is None else list(labels)
+    for i, lab in enumerate(labels):
+        b = band[band[by] == lab].sort_values(x)
+        if b.empty:
+            raise ValueError(f"{by}={lab!r} is not in the band table")
+        name = (names or {}).get(lab, lab)
+        line, = ax.plot(b[x], b[value], color=f"C{i % 10}", label=name)
+        ax.fill_between(b[x], b[lo], b[hi], color=line.get_color(), alpha=alpha, lw=0)
+    ax.set_xlabel(x.replace("_", " "))
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_paired_differences(paired, ax=None, label_col="b", names=None, xlabel="paired difference"):
+    """Mean paired difference with its bootstrap CI per comparison (from ``studies.paired_table``)."""
+    ax = _axes(ax)
+    y = np.arange(len(paired))[::-1]
+    mean = paired["mean_diff"].to_numpy()
+    err = np.vstack([mean - paired["ci_lo"].to_numpy(), paired["ci_hi"].to_numpy() - mean])
+    ax.errorbar(mean, y, xerr=err, fmt="o", color="k", capsize=3)
+    ax.axvline(0.0, color="0.5", lw=0.8, ls="--")
+    ax.set_yticks(y)
+    ax.set_yticklabels([(names or {}).get(v, v) for v in paired[label_col]])
+    ax.set_xlabel(xlabel)
+    return ax

@@ -35,7 +35,8 @@ from .optimize import (ClusteredParticleSwarm, IndividualAlgorithm, ParticleSwar
 from .optimize._validation import check_choice, check_generator, check_int, check_real
 
 __all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "make_optimizer", "final_values",
-           "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE"]
+           "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE", "run_study",
+           "paired_table", "STUDY_VERSION", "initial_grouping_quality"]
 
 ALGORITHMS = ("pso", "cpso", "sa", "random", "individual", "population")
 
@@ -237,3 +238,75 @@ def summarise_final(table: pd.DataFrame, metrics, by="label", iteration: int | N
     out = pd.concat(frames, axis=1)
     out = out.loc[:, ~out.columns.duplicated()]
     return out.reset_index()
+
+
+# ============================================================================ drivers for the notebooks
+#: bump when study_cell's numbers would change (invalidates sweep caches)
+STUDY_VERSION = "study-v1"
+
+
+def run_study(configs, seeds, *, n_jobs=1, cache_dir=None, progress="auto", base_seed=None) -> pd.DataFrame:
+    """:func:`hexlib.sweep.run_sweep` of :func:`study_cell` over ``configs`` (dicts for
+    :func:`study_config`) and ``seeds``; parallel with joblib, cached/resumable with ``cache_dir``,
+    on a Dask cluster with ``backend="dask"`` through ``run_sweep`` directly."""
+    from .sweep import DEFAULT_BASE_SEED, run_sweep
+
+    configs = [study_config(**c) for c in configs]
+    labels = [c["label"] for c in configs]
+    keys = [json_key(c) for c in configs]
+    if len(set(keys)) != len(keys):
+        raise ValueError("configs contain duplicates")
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"config labels must be unique (they name the rows); got {labels}")
+    return run_sweep(study_cell, configs, list(seeds), n_jobs=n_jobs, cache_dir=cache_dir, progress=progress,
+                     base_seed=DEFAULT_BASE_SEED if base_seed is None else base_seed, version=STUDY_VERSION,
+                     cell_id="hexlib.studies:study_cell")
+
+
+def json_key(config: dict) -> str:
+    import json
+
+    return json.dumps(config, sort_keys=True, default=str)
+
+
+def paired_table(table: pd.DataFrame, metric: str, baseline: str, others, *, rng: np.random.Generator,
+                 iteration: int | None = None, n_boot: int = 10000) -> pd.DataFrame:
+    """:func:`paired_comparison` of every label in ``others`` against ``baseline``, one row each."""
+    check_generator(rng)
+    rows = [paired_comparison(table, metric, baseline, o, rng=rng, iteration=iteration, n_boot=n_boot)
+            for o in others]
+    out = pd.DataFrame(rows)
+    out.insert(1, "iteration", "last" if iteration is None else int(iteration))
+    return out
+
+
+def initial_grouping_quality(config: dict, seed: int, base_seed: int | None = None) -> dict:
+    """How alike are the robots CPSO puts together at iteration 0?
+
+    Rebuilds exactly the swarm, start and iteration-0 measurement of ``study_cell(config, seed)``
+    (same random stream split) and clusters it as CPSO does; returns the mean Pearson correlation of
+    the tabulated landscapes over pairs of robots in the same group (``within``), over all pairs
+    (``overall``) and the number of groups (observation noise, if any, is drawn as in the run).
+    """
+    from .optimize import cluster_with_max_group
+    from .sweep import DEFAULT_BASE_SEED, cell_rng
+
+    config = study_config(**config)
+    if config["algorithm"] != "cpso":
+        raise ValueError("initial_grouping_quality needs algorithm='cpso'")
+    rng = cell_rng(DEFAULT_BASE_SEED if base_seed is None else base_seed, int(seed))
+    swarm_rng, init_rng, run_rng = rng.spawn(3)
+    atlas = load_atlas(config["pool"])
+    robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
+    feature, w_ss = SENSING[config["sensing"]]
+    objective = AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"])
+    x0 = initial_positions(SearchSpace(), objective.n_robots, init_rng)
+    ev = objective.evaluate(x0[:, 0], x0[:, 1], rng=run_rng, need_feature=True)
+    labels = cluster_with_max_group((ev.speed_mm_s, ev.feature), w_speed=1.0, w_sensing=w_ss,
+                                    max_group=config["max_group"])
+    land = atlas.speed_mm_s[robots].reshape(robots.size, -1)
+    corr = np.corrcoef(land)
+    iu = np.triu_indices(robots.size, 1)
+    same = labels[iu[0]] == labels[iu[1]]
+    return {"within": float(corr[iu][same].mean()) if same.any() else math.nan,
+            "overall": float(corr[iu].mean()), "n_groups": int(np.unique(labels).size)}

@@ -6,7 +6,8 @@ import pytest
 
 import hexlib.atlas as A
 from hexlib.optimize import RandomSearch, SearchSpace
-from hexlib.studies import (SENSING, confidence_band, final_values, paired_comparison, study_cell,
+from hexlib.studies import (SENSING, confidence_band, final_values, initial_grouping_quality, paired_comparison,
+                            study_cell,
                             study_config, summarise_final)
 from hexlib.sweep import run_sweep
 
@@ -134,3 +135,16 @@ def test_paired_comparison_detects_no_difference():
     rows = [{"label": lab, "seed": s, "iteration": 0, "m": rng.normal()} for s in range(40) for lab in "ab"]
     cmp = paired_comparison(pd.DataFrame(rows), "m", "a", "b", rng=np.random.default_rng(0))
     assert cmp["ci_lo"] < 0 < cmp["ci_hi"] and cmp["p_ttest"] > 0.01
+
+
+def test_initial_grouping_quality_reproduces_the_run(syn_pool):
+    from hexlib.sweep import DEFAULT_BASE_SEED, cell_rng
+
+    cfg = study_config(algorithm="cpso", sensing="hidden", pool=syn_pool, n_robots=20, n_iter=2)
+    q = initial_grouping_quality(cfg, 3)
+    run = study_cell(cfg, cell_rng(DEFAULT_BASE_SEED, 3))
+    assert q["n_groups"] == run["n_groups"].iloc[0]
+    # hidden parameters reveal the two families, so groups are far more alike than the swarm
+    assert q["within"] > q["overall"] + 0.3
+    with pytest.raises(ValueError, match="cpso"):
+        initial_grouping_quality(study_config(pool=syn_pool), 0)

@@ -18,6 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RES = ROOT / "data" / "results"
 README = ROOT / "README.md"
 START, END = "<!-- results:start -->", "<!-- results:end -->"
+F_START, F_END = "<!-- findings:start -->", "<!-- findings:end -->"
 CHECK_ONLY = False
 
 
@@ -79,7 +80,7 @@ def claims_rows():
     if not math.isnan(imp):
         verdict = "CPSO better" if imp > 0 else "CPSO not better"
     rows.append(("CPSO improves on PSO by 23 % (abstract, Sec. V) / 6 % (conclusion); 3.55 → 3.7 is 4.2 %",
-                 "23 / 6 / 4.2", _fmt(imp, 1, pct=True), verdict, "one seed; statistics over many seeds are issue 5 (not done yet)"))
+                 "23 / 6 / 4.2", _fmt(imp, 1, pct=True), verdict, "one seed; over 30 swarms see *Findings beyond the paper*"))
     return rows
 
 
@@ -108,6 +109,121 @@ def render() -> str:
     return "\n".join(lines)
 
 
+# ============================================================================ findings beyond the paper
+def _csv(name):
+    p = RES / name
+    return pd.read_csv(p) if p.exists() else None
+
+
+def _diff(r, nd=3):
+    """'+0.012 [-0.004, +0.030]' and a verdict from whether the 95 % CI excludes 0."""
+    txt = f"{r['mean_diff']:+.{nd}f} [{r['ci_lo']:+.{nd}f}, {r['ci_hi']:+.{nd}f}]"
+    if r["ci_lo"] > 0:
+        verdict = "higher"
+    elif r["ci_hi"] < 0:
+        verdict = "lower"
+    else:
+        verdict = "no detectable difference"
+    return txt, verdict
+
+
+def _pair(df, a, b, metric="frac_oracle", **eq):
+    if df is None:
+        return None
+    sel = df[(df["a"] == a) & (df["b"] == b) & (df["metric"] == metric)]
+    for k, v in eq.items():
+        sel = sel[sel[k].astype(str) == str(v)]
+    return None if sel.empty else sel.iloc[0]
+
+
+def _band(row, col, nd=2):
+    return f"{row[col]:.{nd}f} [{row[col + '_lo']:.{nd}f}, {row[col + '_hi']:.{nd}f}]"
+
+
+def findings_rows():
+    rows = []
+    s6, p6 = _csv("06_summary.csv"), _csv("06_paired.csv")
+    if s6 is not None and p6 is not None:
+        S = s6.set_index("label")
+        n = int(S["n_seeds"].iloc[0])
+        parts = [f"{lab} {_band(S.loc[lab], 'frac_oracle')}" for lab in S.index]
+        rows.append(("How close to each robot's best do the algorithms get (50 trials per robot)?",
+                     f"final deployed / oracle, mean [95 % CI] over {n} swarms: " + "; ".join(parts), "06"))
+        for metric, it, what in (("mean_speed_mm_s", "10", "mean speed at iteration 10 (the paper's reading)"),
+                                 ("mean_speed_mm_s", "last", "final mean speed (paper's measure)"),
+                                 ("frac_oracle", "last", "final deployed / oracle")):
+            r = _pair(p6, "pso", "cpso[feature]", metric, iteration=it)
+            if r is not None:
+                txt, v = _diff(r)
+                rows.append((f"CPSO − PSO, {what}", f"{txt} ({v}); CPSO ahead on {r['prob_b_better']:.0%} of "
+                             f"swarms, Wilcoxon p = {r['p_wilcoxon']:.2g}", "06"))
+        for a, b, what in (("random", "pso", "PSO − random search"), ("random", "cpso[feature]", "CPSO − random search"),
+                           ("pso", "sa", "SA − PSO")):
+            r = _pair(p6, a, b)
+            if r is not None:
+                txt, v = _diff(r)
+                rows.append((f"{what} (final deployed / oracle)", f"{txt} ({v}); ahead on {r['prob_b_better']:.0%}",
+                             "06"))
+    s7, p7 = _csv("07_summary.csv"), _csv("07_paired.csv")
+    if s7 is not None and p7 is not None:
+        pso = s7[s7["algorithm"] == "pso"].sort_values("diversity")
+        rows.append(("Does PSO get worse as robots grow more diverse?",
+                     "PSO deployed / oracle by diversity: " + "; ".join(
+                         f"{d:g}: {_band(r, 'frac_oracle')}" for d, (_, r) in zip(pso["diversity"], pso.iterrows())), "07"))
+        d = p7[(p7["a"].str.startswith("pso@")) & (p7["metric"] == "frac_oracle")].sort_values("diversity")
+        rows.append(("Does clustering matter more as diversity grows? (CPSO − PSO, deployed / oracle)",
+                     "; ".join(f"{r['diversity']:g}: {_diff(r)[0]}" for _, r in d.iterrows()), "07"))
+    p8 = _csv("08_paired.csv")
+    if p8 is not None:
+        d = p8[(p8["a"] == "cpso once") & (p8["metric"] == "frac_oracle") & (p8["b"] != "pso")]
+        rows.append(("Re-clustering every k iterations vs once (paper), deployed / oracle",
+                     "; ".join(f"{r['b'].replace('cpso every ', 'k=')}: {_diff(r)[0]}" for _, r in d.iterrows()), "08"))
+    s9, p9 = _csv("09_summary.csv"), _csv("09_paired.csv")
+    if s9 is not None and p9 is not None:
+        d = p9[p9["a"] == "pso"]
+        rows.append(("How much does sensing buy? (each CPSO variant − PSO, deployed / oracle)",
+                     "; ".join(f"{r['b']}: {_diff(r)[0]}" for _, r in d.iterrows()), "09"))
+        q = s9.dropna(subset=["group_landscape_corr"])
+        rows.append(("How alike are the robots grouped together? (landscape correlation, groups vs swarm)",
+                     "; ".join(f"{r['label']}: {r['group_landscape_corr']:.2f} vs {r['swarm_landscape_corr']:.2f}"
+                               for _, r in q.iterrows()), "09"))
+    s10 = _csv("10_summary.csv")
+    if s10 is not None:
+        parts = []
+        for alg, g in s10.groupby("algorithm", sort=False):
+            g = g.sort_values("noise_mm_s")
+            parts.append(f"{alg} {g['frac_oracle'].iloc[0]:.2f} → {g['frac_oracle'].iloc[-1]:.2f}")
+        hi = s10["noise_mm_s"].max()
+        rows.append((f"Observation noise 0 → {hi:g} mm/s (deployed / oracle)", "; ".join(parts), "10"))
+    g11 = _csv("11_best_vs_paper.csv")
+    if g11 is not None:
+        parts = []
+        for _, r in g11[g11["stage"] == "confirm"].iterrows():
+            if r.get("note"):
+                parts.append(f"{r['algorithm']}: {r['note']}")
+            else:
+                parts.append(f"{r['algorithm']}: best `{r['best']}` − Table I = {_diff(r)[0]} on fresh swarms")
+        rows.append(("Are the paper's (untuned) weights good? (best grid setting, confirmed on fresh swarms)",
+                     "; ".join(parts), "11"))
+    return rows
+
+
+def render_findings() -> str:
+    lines = [F_START, "", "| Question | Finding (95 % CI) | Notebook |", "|---|---|---|"]
+    for q, f, nb in findings_rows():
+        lines.append(f"| {q} | {f} | {nb} |")
+    lines += ["", "_Generated by `tools/results_tables.py` from `data/results/06_*.csv` ... `11_*.csv`._", "", F_END]
+    return "\n".join(lines)
+
+
+def _replace_block(text, start, end, block):
+    if start not in text or end not in text:
+        raise SystemExit(f"README.md has no {start} ... {end} block")
+    a, rest = text.split(start, 1)
+    _, b = rest.split(end, 1)
+    return a + block + b
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--check", action="store_true")
@@ -115,12 +231,8 @@ def main():
     global CHECK_ONLY
     CHECK_ONLY = args.check
     text = README.read_text()
-    if START not in text or END not in text:
-        print(f"README.md has no {START} ... {END} block", file=sys.stderr)
-        return 1
-    a, rest = text.split(START, 1)
-    _, b = rest.split(END, 1)
-    new = a + render() + b
+    new = _replace_block(text, START, END, render())
+    new = _replace_block(new, F_START, F_END, render_findings())
     if args.check:
         if new != text:
             print("README results block is out of date: run `python tools/results_tables.py`", file=sys.stderr)
