@@ -54,11 +54,11 @@ def test_bounds_corners_and_oracle(syn):
 
 def test_out_of_range_and_bad_input_are_named(syn):
     obj = AtlasObjective(syn, [0, 1])
-    with pytest.raises(ValueError, match="frequency_hz must be within"):
+    with pytest.raises(ValueError, match=r"frequency_hz\[0\]=1001.0 is invalid: frequency_hz must be finite and within \[50, 1000\]"):
         obj.evaluate([1001.0, 500.0], 0.5)
     with pytest.raises(ValueError, match="duty_cycle"):
         obj.evaluate(500.0, [0.05, 0.5])
-    with pytest.raises(ValueError, match="NaN"):
+    with pytest.raises(ValueError, match=r"frequency_hz\[0\]=nan is invalid"):
         obj.evaluate([np.nan, 500.0], 0.5)
     with pytest.raises(ValueError, match="robot indices"):
         AtlasObjective(syn, [12])

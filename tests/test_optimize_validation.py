@@ -106,13 +106,13 @@ def test_run_rejects_robots_of_the_wrong_type(cls):
 
 def test_evaluate_validates_inputs():
     obj = BumpSwarm(3, np.random.default_rng(0))
-    with pytest.raises(ValueError, match=r"frequency_hz must be a scalar or have shape \(3,\)"):
+    with pytest.raises(ValueError, match=r"frequency_hz has shape \(4,\); it must be a scalar or have shape \(3,\)"):
         obj.evaluate(np.ones(4) * 100, 0.5)
-    with pytest.raises(ValueError, match="duty_cycle contains NaN"):
+    with pytest.raises(ValueError, match=r"duty_cycle\[1\]=nan is invalid"):
         obj.evaluate(100.0, [0.5, np.nan, 0.5])
-    with pytest.raises(ValueError, match=r"frequency_hz must be within \[50.0, 1000.0\]"):
+    with pytest.raises(ValueError, match=r"frequency_hz\[\d+\]=.* must be finite and within \[50, 1000\]"):
         obj.evaluate([100.0, 2000.0, 100.0], 0.5)
-    with pytest.raises(ValueError, match=r"duty_cycle must be within \[0.1, 0.9\]"):
+    with pytest.raises(ValueError, match=r"duty_cycle\[0\]=0.95 is invalid: duty_cycle must be finite and within \[0.1, 0.9\]"):
         obj.evaluate(100.0, 0.95)
     with pytest.raises(ValueError, match="no sensing feature"):
         Sphere(3).evaluate(100.0, 0.5, need_feature=True)
@@ -172,7 +172,7 @@ def test_search_space_validation(kwargs, name):
 
 def test_search_space_wider_than_objective_domain_is_rejected_at_evaluation():
     space = SearchSpace(frequency_hz=(10.0, 1000.0))
-    with pytest.raises(ValueError, match=r"frequency_hz must be within \[50.0, 1000.0\]"):
+    with pytest.raises(ValueError, match=r"frequency_hz\[\d+\]=.* must be finite and within \[50, 1000\]"):
         ParticleSwarm(space=space).run(Sphere(30), 3, rng=np.random.default_rng(0))
 
 

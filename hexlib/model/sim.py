@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .._checks import check_in_range, param_array
 from ..params import LEG_NAMES, Robot
 from . import fast
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, pack
@@ -75,27 +76,7 @@ def _as_robots(robots) -> list:
 
 
 def _broadcast(name, value, n, lo, hi, lo_open=True, hi_open=False):
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} is not numeric: expected a number or an array of numbers") from None
-    if a.ndim == 0:
-        a = np.full(n, float(a))
-    elif a.shape != (n,):
-        raise ValueError(f"{name} has shape {a.shape}; expected a scalar or shape ({n},) (one per robot)")
-    return check_in_range(name, a, lo, hi, lo_open=lo_open, hi_open=hi_open)
-
-
-def check_in_range(name, a, lo, hi, *, lo_open=False, hi_open=False):
-    """Raise ValueError naming ``name[i]`` and the valid range unless every entry is finite and inside."""
-    bad = ~np.isfinite(a)
-    bad |= (a <= lo) if lo_open else (a < lo)
-    bad |= (a >= hi) if hi_open else (a > hi)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
-        raise ValueError(f"{name}[{i}]={float(a[i])!r} is invalid: valid range is {lb}{lo:g}, {hi:g}{rb}")
-    return a
+    return param_array(value, name, n, lo, hi, lo_open=lo_open, hi_open=hi_open)
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import param_array
 from ._validation import check_generator, check_real
 from .space import DEFAULT_BOUNDS
 
@@ -47,24 +48,7 @@ class Evaluation:
 
 
 def _as_param_array(value, name, n, bounds):
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be numeric; got {type(value).__name__}") from None
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    if arr.shape != (n,):
-        raise ValueError(f"{name} must be a scalar or have shape ({n},); got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    lo, hi = bounds
-    bad = (arr < lo) | (arr > hi)
-    if np.any(bad):
-        raise ValueError(
-            f"{name} must be within [{lo}, {hi}]; robots {np.flatnonzero(bad).tolist()[:10]} "
-            f"got {arr[bad][:10].tolist()}"
-        )
-    return arr.copy()
+    return param_array(value, name, n, bounds[0], bounds[1])
 
 
 class SwarmObjective(abc.ABC):
