@@ -258,6 +258,23 @@ class Atlas:
         idx = self._idx(robots)
         return self.speed_mm_s[idx].reshape(idx.size, -1).max(axis=1)
 
+    def worst_speed_mm_s(self, robots=None) -> np.ndarray:
+        """Each robot's lowest tabulated speed (the bottom of the normalised score)."""
+        idx = self._idx(robots)
+        return self.speed_mm_s[idx].reshape(idx.size, -1).min(axis=1)
+
+    def slides_on_slope(self) -> np.ndarray:
+        """Robots whose static friction cannot hold them on their slope (``tan|slope| >= mu_static``).
+
+        They slide under gravity whatever the drive does (only possible at large ``diversity``); kept
+        in the pool, reported by the studies. Needs the hidden parameters ``mu_static``, ``slope_rad``.
+        """
+        names = list(self.hidden_names)
+        if "mu_static" not in names or "slope_rad" not in names:
+            raise ValueError("this atlas has no mu_static / slope_rad hidden parameters")
+        mu = self.hidden[:, names.index("mu_static")]
+        return np.tan(np.abs(self.hidden[:, names.index("slope_rad")])) >= mu
+
     def oracle_params(self, robots=None) -> np.ndarray:
         """(n, 2) frequency_hz, duty_cycle of each robot's best node."""
         idx = self._idx(robots)
@@ -427,6 +444,10 @@ class AtlasObjective(SwarmObjective):
     def oracle_speed_mm_s(self) -> np.ndarray:
         """Each swarm member's best tabulated speed (noise-free)."""
         return self.atlas.oracle_speed_mm_s(self.robots)
+
+    def worst_speed_mm_s(self) -> np.ndarray:
+        """Each swarm member's lowest tabulated speed (noise-free)."""
+        return self.atlas.worst_speed_mm_s(self.robots)
 
     def true_speed(self, frequency_hz, duty_cycle) -> np.ndarray:
         """Noise-free speed at the given parameters (not counted as trials: for scoring only)."""

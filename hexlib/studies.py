@@ -10,7 +10,11 @@ positions and returns one row per iteration with:
 * ``mean_deployed_mm_s`` - mean true speed at each robot's personal best so far, i.e. what the swarm
   would walk at if the search stopped now (the number that matters to a user);
 * ``frac_oracle`` - ``sum(deployed) / sum(oracle)`` over the swarm, the oracle being each robot's
-  best tabulated speed; ``mean_regret_mm_s`` - mean of ``oracle - deployed``.
+  best tabulated speed; ``mean_regret_mm_s`` - mean of ``oracle - deployed``;
+* ``mean_norm_score`` - mean over robots of ``(deployed - worst) / (oracle - worst)``, ``worst``
+  being the robot's lowest tabulated speed: 0 = the worst setting, 1 = the best. Unlike
+  ``frac_oracle`` it stays meaningful when some robots only have negative speeds (robots that slide
+  down a slope at large diversity, notebook 07).
 
 Every algorithm gets the same budget: ``n_iter`` trials per robot, iteration 0 being the shared
 initial trial. The random stream of a cell is split as ``swarm, init, run = rng.spawn(3)`` in that
@@ -116,6 +120,9 @@ def study_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     h = res.history
     n = objective.n_robots
     oracle = objective.oracle_speed_mm_s()
+    worst = objective.worst_speed_mm_s()
+    span = oracle - worst
+    flat = span <= 0  # a landscape without any difference: every setting is the best one
     rows = []
     for k, g in h.groupby("iteration", sort=True):
         g = g.sort_values("robot")
@@ -128,6 +135,7 @@ def study_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
             "mean_deployed_mm_s": float(deployed.mean()),
             "frac_oracle": float(deployed.sum() / oracle.sum()),
             "mean_regret_mm_s": float((oracle - deployed).mean()),
+            "mean_norm_score": float(np.where(flat, 1.0, (deployed - worst) / np.where(flat, 1.0, span)).mean()),
             "mean_oracle_mm_s": float(oracle.mean()),
         })
     out = pd.DataFrame(rows)
@@ -242,7 +250,7 @@ def summarise_final(table: pd.DataFrame, metrics, by="label", iteration: int | N
 
 # ============================================================================ drivers for the notebooks
 #: bump when study_cell's numbers would change (invalidates sweep caches)
-STUDY_VERSION = "study-v1"
+STUDY_VERSION = "study-v2"
 
 
 def run_study(configs, seeds, *, n_jobs=1, cache_dir=None, progress="auto", base_seed=None) -> pd.DataFrame:

@@ -135,3 +135,16 @@ def test_committed_atlas_nodes_are_real_simulations(pool):
     np.testing.assert_array_equal(a.channels[r, fi, di, j], det.feature("z", 2, 340.0).astype(np.float32))
     h, _ = A.hidden_parameters([robots[i] for i in r])
     np.testing.assert_array_equal(a.hidden[r], h)
+
+
+def test_worst_speed_and_sliding_mask(syn):
+    np.testing.assert_array_equal(syn.worst_speed_mm_s([0]), syn.speed_mm_s[0].min())
+    with pytest.raises(ValueError, match="mu_static"):
+        syn.slides_on_slope()  # the synthetic atlas has no terrain parameters
+
+
+def test_committed_pools_sliding_robots():
+    """Only the 2x-spread pool holds robots that cannot stand on their slope (see notebook 07)."""
+    assert not load_atlas("d1.0").slides_on_slope().any()
+    assert not load_atlas("d0.5").slides_on_slope().any()
+    assert load_atlas("d2.0").slides_on_slope().sum() == 7

@@ -59,6 +59,8 @@ def test_study_cell_columns_and_invariants(syn_pool, algorithm):
     dep = out["mean_deployed_mm_s"].to_numpy()
     assert np.all(np.diff(dep) >= -1e-12)
     assert np.all(out["frac_oracle"] <= 1 + 1e-12) and np.all(out["mean_regret_mm_s"] >= -1e-12)
+    assert np.all((out["mean_norm_score"] >= 0) & (out["mean_norm_score"] <= 1 + 1e-12))
+    assert np.all(np.diff(out["mean_norm_score"]) >= -1e-12)
     np.testing.assert_allclose(out["mean_speed_mm_s"], out["mean_true_speed_mm_s"])  # noise 0
     again = study_cell(cfg, np.random.default_rng(4))
     pd.testing.assert_frame_equal(out, again)
