@@ -18,3 +18,12 @@ def test_results_block_has_every_claim():
     block = text.split("<!-- results:start -->", 1)[1].split("<!-- results:end -->", 1)[0]
     for claim in ("~6 iterations", "20 of its 100", "30 %", "3.55", "3.7 mm/s", "23 %"):
         assert claim in block, claim
+
+
+def test_findings_block_covers_every_study():
+    text = (ROOT / "README.md").read_text()
+    block = text.split("<!-- findings:start -->", 1)[1].split("<!-- findings:end -->", 1)[0]
+    rows = [line for line in block.splitlines() if line.startswith("| ") and not line.startswith("| Question")]
+    studies = {line.rstrip(" |").rsplit("|", 1)[1].strip() for line in rows}
+    assert studies == {"06", "07", "08", "09", "10", "11"}, studies
+    assert all("[" in line for line in rows)  # every finding carries an interval or a range

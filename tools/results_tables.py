@@ -136,6 +136,15 @@ def _pair(df, a, b, metric="frac_oracle", **eq):
     return None if sel.empty else sel.iloc[0]
 
 
+def _t_half(x, level=0.95):
+    from scipy import stats
+
+    x = pd.Series(x).dropna().to_numpy()
+    if x.size < 2:
+        return math.nan
+    return float(stats.t.ppf(0.5 + level / 2, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+
+
 def _band(row, col, nd=2):
     return f"{row[col]:.{nd}f} [{row[col + '_lo']:.{nd}f}, {row[col + '_hi']:.{nd}f}]"
 
@@ -167,11 +176,15 @@ def findings_rows():
     s7, p7 = _csv("07_summary.csv"), _csv("07_paired.csv")
     if s7 is not None and p7 is not None:
         pso = s7[s7["algorithm"] == "pso"].sort_values("diversity")
-        rows.append(("Does PSO get worse as robots grow more diverse?",
-                     "PSO deployed / oracle by diversity: " + "; ".join(
-                         f"{d:g}: {_band(r, 'frac_oracle')}" for d, (_, r) in zip(pso["diversity"], pso.iterrows())), "07"))
-        d = p7[(p7["a"].str.startswith("pso@")) & (p7["metric"] == "frac_oracle")].sort_values("diversity")
-        rows.append(("Does clustering matter more as diversity grows? (CPSO − PSO, deployed / oracle)",
+        rows.append(("Does PSO get worse as robots grow more diverse? (final score (deployed − worst) / "
+                     "(oracle − worst), by diversity)",
+                     "PSO: " + "; ".join(f"{r['diversity']:g}: {_band(r, 'mean_norm_score')}"
+                                         for _, r in pso.iterrows()), "07"))
+        d = p7[(p7["a"].str.startswith("pso@")) & (p7["metric"] == "mean_norm_score")].sort_values("diversity")
+        rows.append(("Does clustering matter more as diversity grows? (CPSO − PSO, final score)",
+                     "; ".join(f"{r['diversity']:g}: {_diff(r)[0]}" for _, r in d.iterrows()), "07"))
+        d = p7[(p7["a"].str.startswith("random@")) & (p7["metric"] == "mean_norm_score")].sort_values("diversity")
+        rows.append(("PSO − random search by diversity (final score)",
                      "; ".join(f"{r['diversity']:g}: {_diff(r)[0]}" for _, r in d.iterrows()), "07"))
     p8 = _csv("08_paired.csv")
     if p8 is not None:
@@ -183,24 +196,31 @@ def findings_rows():
         d = p9[p9["a"] == "pso"]
         rows.append(("How much does sensing buy? (each CPSO variant − PSO, deployed / oracle)",
                      "; ".join(f"{r['b']}: {_diff(r)[0]}" for _, r in d.iterrows()), "09"))
-        q = s9.dropna(subset=["group_landscape_corr"])
-        rows.append(("How alike are the robots grouped together? (landscape correlation, groups vs swarm)",
-                     "; ".join(f"{r['label']}: {r['group_landscape_corr']:.2f} vs {r['swarm_landscape_corr']:.2f}"
-                               for _, r in q.iterrows()), "09"))
+        gq = _csv("09_grouping_quality.csv")
+        if gq is not None:
+            parts = []
+            for sensing, g in gq.groupby("sensing", sort=False):
+                d = (g["within"] - g["overall"]).to_numpy()
+                half = _t_half(d)
+                parts.append(f"{sensing}: {g['within'].mean():.2f} vs {g['overall'].mean():.2f} "
+                             f"(+{d.mean():.2f} [{d.mean() - half:+.2f}, {d.mean() + half:+.2f}])")
+            rows.append(("How alike are robots CPSO groups together? (mean landscape correlation in groups vs "
+                         "whole swarm, iteration 0)", "; ".join(parts), "09"))
     s10 = _csv("10_summary.csv")
     if s10 is not None:
         parts = []
         for alg, g in s10.groupby("algorithm", sort=False):
             g = g.sort_values("noise_mm_s")
-            parts.append(f"{alg} {g['frac_oracle'].iloc[0]:.2f} → {g['frac_oracle'].iloc[-1]:.2f}")
+            parts.append(f"{alg} {_band(g.iloc[0], 'frac_oracle')} → {_band(g.iloc[-1], 'frac_oracle')}")
         hi = s10["noise_mm_s"].max()
-        rows.append((f"Observation noise 0 → {hi:g} mm/s (deployed / oracle)", "; ".join(parts), "10"))
+        rows.append((f"Observation noise 0 → {hi:g} mm/s (final deployed / oracle)", "; ".join(parts), "10"))
     g11 = _csv("11_best_vs_paper.csv")
     if g11 is not None:
         parts = []
         for _, r in g11[g11["stage"] == "confirm"].iterrows():
-            if r.get("note"):
-                parts.append(f"{r['algorithm']}: {r['note']}")
+            note = r.get("note")
+            if isinstance(note, str) and note:  # an empty CSV cell reads back as NaN
+                parts.append(f"{r['algorithm']}: {note}")
             else:
                 parts.append(f"{r['algorithm']}: best `{r['best']}` − Table I = {_diff(r)[0]} on fresh swarms")
         rows.append(("Are the paper's (untuned) weights good? (best grid setting, confirmed on fresh swarms)",
