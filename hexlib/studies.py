@@ -38,7 +38,7 @@ from .optimize import (ClusteredParticleSwarm, IndividualAlgorithm, ParticleSwar
                        RandomSearch, SearchSpace, SimulatedAnnealing, initial_positions)
 from .optimize._validation import check_choice, check_generator, check_int, check_real
 
-__all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "make_optimizer", "final_values",
+__all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "make_optimizer", "final_values",
            "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE", "run_study",
            "paired_table", "STUDY_VERSION", "initial_grouping_quality"]
 
@@ -106,28 +106,64 @@ def make_optimizer(config: dict):
 
 def study_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     """One optimiser run on one swarm drawn from the atlas (see module docstring for the columns)."""
+    return _scored_run(config, rng, simulator=False)
+
+
+def simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
+    """:func:`study_cell` with the *simulator* in the loop instead of the tabulated robots.
+
+    Same swarm (the pool robots regenerated from their seed), same initial trial and the same
+    random stream split, but every trial is a full :func:`hexlib.walking_speed` simulation (~30 ms
+    per trial here), so a study can be re-checked on the model itself. Scores use the atlas's
+    oracle and worst node; an off-grid trial can beat the grid's best, so ``frac_oracle`` and
+    ``mean_norm_score`` may exceed 1. Only ``noise_mm_s = 0`` and, for CPSO, sensing ``"feature"``
+    or ``"speed"`` are supported.
+    """
+    return _scored_run(config, rng, simulator=True)
+
+
+def _scored_run(config, rng, simulator):
     check_generator(rng)
     config = study_config(**config)
     swarm_rng, init_rng, run_rng = rng.spawn(3)
     atlas = load_atlas(config["pool"])
     robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
-    feature = SENSING[config["sensing"]][0] if config["algorithm"] == "cpso" else None
-    objective = AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"])
+    cpso = config["algorithm"] == "cpso"
+    if simulator:
+        from .atlas import pool_robots
+        from .optimize import RobotSwarmObjective
+        from .sensing import FootPhaseFeature
+
+        if config["noise_mm_s"] != 0:
+            raise ValueError("simulator_cell supports noise_mm_s = 0 only (scores need the true speed)")
+        if cpso and config["sensing"] not in ("feature", "speed"):
+            raise ValueError(f"simulator_cell: sensing={config['sensing']!r} is atlas-only; use 'feature' or 'speed'")
+        pool = pool_robots(config["pool"])
+        # the simulator's version of the atlas channel PAPER_FEATURE (mean z of L3 at 340 deg)
+        feature = FootPhaseFeature("z", leg=2, phase_deg=340.0) if cpso else None
+        objective = RobotSwarmObjective([pool[i] for i in robots], feature=feature)
+    else:
+        feature = SENSING[config["sensing"]][0] if cpso else None
+        objective = AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"])
     optimizer = make_optimizer(config)
     space = getattr(optimizer, "space", None) or SearchSpace()
     init = initial_positions(space, objective.n_robots, init_rng)
     res = optimizer.run(objective, config["n_iter"], rng=run_rng, init=init, progress=False)
     h = res.history
     n = objective.n_robots
-    oracle = objective.oracle_speed_mm_s()
-    worst = objective.worst_speed_mm_s()
+    oracle = atlas.oracle_speed_mm_s(robots)
+    worst = atlas.worst_speed_mm_s(robots)
     span = oracle - worst
     flat = span <= 0  # a landscape without any difference: every setting is the best one
     rows = []
     for k, g in h.groupby("iteration", sort=True):
         g = g.sort_values("robot")
-        true_now = objective.true_speed(g["frequency_hz"].to_numpy(), g["duty_cycle"].to_numpy())
-        deployed = objective.true_speed(g["best_frequency_hz"].to_numpy(), g["best_duty_cycle"].to_numpy())
+        if simulator:  # noise-free: the measured speed is the true speed
+            true_now = g["speed_mm_s"].to_numpy()
+            deployed = g["best_speed_mm_s"].to_numpy()
+        else:
+            true_now = objective.true_speed(g["frequency_hz"].to_numpy(), g["duty_cycle"].to_numpy())
+            deployed = objective.true_speed(g["best_frequency_hz"].to_numpy(), g["best_duty_cycle"].to_numpy())
         rows.append({
             "iteration": int(k), "trials_per_robot": int(k) + 1,
             "mean_speed_mm_s": float(g["speed_mm_s"].mean()),

@@ -150,3 +150,22 @@ def test_initial_grouping_quality_reproduces_the_run(syn_pool):
     assert q["within"] > q["overall"] + 0.3
     with pytest.raises(ValueError, match="cpso"):
         initial_grouping_quality(study_config(pool=syn_pool), 0)
+
+
+def test_simulator_cell_scores_like_the_atlas_and_validates():
+    """Simulator in the loop on the real pool robots: same swarm, start and oracle as the atlas cell,
+    speeds within interpolation error; unsupported options are refused."""
+    from hexlib.studies import simulator_cell
+
+    with pytest.raises(ValueError, match="noise_mm_s = 0"):
+        simulator_cell(study_config(noise_mm_s=0.5, n_robots=2, n_iter=1), np.random.default_rng(0))
+    with pytest.raises(ValueError, match="atlas-only"):
+        simulator_cell(study_config(algorithm="cpso", sensing="hidden", n_robots=2, n_iter=1),
+                       np.random.default_rng(0))
+    cfg = study_config(algorithm="random", n_robots=3, n_iter=1)
+    sim = simulator_cell(cfg, np.random.default_rng(5))
+    atl = study_cell(cfg, np.random.default_rng(5))
+    # one off-grid trial per robot: same robots and oracle, speeds close (interpolation error only)
+    assert sim["mean_oracle_mm_s"].iloc[0] == atl["mean_oracle_mm_s"].iloc[0]
+    assert abs(sim["mean_speed_mm_s"].iloc[0] - atl["mean_speed_mm_s"].iloc[0]) < 1.0
+    assert np.isfinite(sim.select_dtypes("number").to_numpy()).all()

@@ -173,6 +173,13 @@ def findings_rows():
                 txt, v = _diff(r)
                 rows.append((f"{what} (final deployed / oracle)", f"{txt} ({v}); ahead on {r['prob_b_better']:.0%}",
                              "06"))
+    sc = _csv("06_simulator_check.csv")
+    if sc is not None:
+        v = sc.set_index(["objective", "label"])["frac_oracle"]
+        rows.append(("Does the random-search lead survive with the simulator in the loop? (final deployed / oracle)",
+                     f"one swarm, no CI: simulator PSO {v[('simulator', 'pso')]:.2f}, random "
+                     f"{v[('simulator', 'random')]:.2f}; atlas PSO {v[('atlas', 'pso')]:.2f}, random "
+                     f"{v[('atlas', 'random')]:.2f}", "06"))
     s7, p7 = _csv("07_summary.csv"), _csv("07_paired.csv")
     if s7 is not None and p7 is not None:
         pso = s7[s7["algorithm"] == "pso"].sort_values("diversity")
