@@ -108,16 +108,20 @@ _prev :=
 $(foreach nb,$(EXECUTED),$(if $(_prev),$(eval $(nb): $(_prev)))$(eval _prev := $(nb)))
 
 # Landscape atlas (input of notebooks 06+): every robot of each pool simulated once on the
-# frequency x duty-cycle grid.  Committed under data/atlas/; built here only if a file is missing
-# (~55 min for all pools on 2 cores; resumable: finished cells are cached in data/atlas/cache/).
-# A stale atlas (model changed since) is caught by tests/test_atlas.py, which re-simulates nodes.
-ATLAS_POOLS := d1.0 d2.0 d0.5 d0.0
-ATLAS_FILES := $(patsubst %,data/atlas/%.npz,$(ATLAS_POOLS))
-data/atlas/%.npz: | $(STAMP)
-	$(BIN)/python -m hexlib.atlas build --pool $*
-$(EXECUTED): | $(ATLAS_FILES)
+# frequency x duty-cycle grid.  Committed under data/atlas/.  Each file stores a digest of all its
+# inputs (robots regenerated from the parameter files, model version, settings, grid, pool); the
+# stamp below re-checks it whenever a library or data file changes and rebuilds exactly the
+# missing or stale pools (resumable: finished cells are cached in data/atlas/cache/).
+ATLAS_STAMP := build/.atlas.stamp
+$(ATLAS_STAMP): $(SRC_FILES) | $(STAMP)
+	@mkdir -p $(@D)
+	$(BIN)/python -m hexlib.atlas build --if-stale
+	touch $@
+$(EXECUTED): $(ATLAS_STAMP)
 
-atlas: $(ATLAS_FILES) ## Build missing landscape atlases data/atlas/*.npz (python -m hexlib.atlas build)
+atlas: $(STAMP) ## Build missing or stale landscape atlases data/atlas/*.npz (python -m hexlib.atlas build --if-stale)
+	$(BIN)/python -m hexlib.atlas build --if-stale
+	@mkdir -p build && touch $(ATLAS_STAMP)
 
 build/html/%.html: build/notebooks/%.ipynb | $(STAMP)
 	@mkdir -p $(@D)

@@ -44,7 +44,16 @@ from .optimize.space import DEFAULT_BOUNDS
 __all__ = [
     "ATLAS_FREQS_HZ", "ATLAS_DUTIES", "POOLS", "CHANNELS", "Atlas", "AtlasObjective",
     "load_atlas", "build_atlas", "save_atlas", "synthetic_atlas", "hidden_parameters", "atlas_path",
+    "AtlasError", "StaleAtlasError", "pool_digest", "check_atlas",
 ]
+
+
+class AtlasError(ValueError):
+    """An atlas file that cannot be used (unreadable, foreign, inconsistent); names file and fix."""
+
+
+class StaleAtlasError(AtlasError):
+    """An atlas built from other inputs (robot parameters, model version, settings, grid, pool)."""
 
 ATLAS_FREQS_HZ = np.arange(50.0, 1000.0 + 1e-9, 25.0)          # 39 nodes, Hz
 ATLAS_DUTIES = np.round(np.arange(0.1, 0.9 + 1e-9, 0.1), 10)   # 9 nodes
@@ -173,6 +182,38 @@ def atlas_path(pool: str, directory=None) -> Path:
     return Path(directory or ATLAS_DIR) / f"{pool}.npz"
 
 
+def _rebuild_hint(pool: str) -> str:
+    return f"rebuild it with `python -m hexlib.atlas build --pool {pool}` (or `make atlas`)"
+
+
+def pool_inputs(pool: str) -> dict:
+    """Everything that determines the atlas of ``pool``, as plain JSON-able data.
+
+    The robots are regenerated from the pool's seed, so their resolved parameters stand for the
+    parameter files (data/nominal_robot.toml, data/swarm_variance.toml) as far as the pool uses them.
+    """
+    from .model import MODEL_VERSION
+    from .model.sim import SimSettings
+
+    diversity, n, seed = POOLS[pool]
+    return {
+        "pool": pool, "diversity": diversity, "n_robots": n, "seed": seed,
+        "robots": [repr(r) for r in pool_robots(pool)],
+        "model_version": MODEL_VERSION,
+        "settings": repr(SimSettings()), "atlas_version": ATLAS_VERSION,
+        "frequency_hz": ATLAS_FREQS_HZ.tolist(), "duty_cycle": ATLAS_DUTIES.tolist(),
+        "channels": [repr(c) for c in CHANNELS],
+    }
+
+
+def pool_digest(pool: str) -> str:
+    """sha256 of :func:`pool_inputs`: an atlas whose stored digest differs is stale."""
+    if pool not in POOLS:
+        raise ValueError(f"pool={pool!r}: valid pools are {sorted(POOLS)}")
+    blob = json.dumps(pool_inputs(pool), sort_keys=True).encode()
+    return hashlib.sha256(blob).hexdigest()
+
+
 def build_atlas(pool: str, *, directory=None, cache_dir=None, robots_per_cell: int = 4, n_jobs: int = 1,
                 backend=None, progress: bool = True, stop: int | None = None) -> Path:
     """Simulate ``pool`` on the grid and write ``<directory>/<pool>.npz``; resumable via ``cache_dir``.
@@ -192,7 +233,8 @@ def build_atlas(pool: str, *, directory=None, cache_dir=None, robots_per_cell: i
     cache_dir = cache_dir or (Path(directory or ATLAS_DIR) / "cache" / pool)
     t0 = time.perf_counter()
     table = run_sweep(_atlas_cell, configs, [0], cache_dir=cache_dir, n_jobs=n_jobs, backend=backend,
-                      progress=progress, version=ATLAS_VERSION, cell_id="hexlib.atlas:_atlas_cell")
+                      progress=progress, version=f"{ATLAS_VERSION}|{pool_digest(pool)}",
+                      cell_id="hexlib.atlas:_atlas_cell")
     nf, nd = ATLAS_FREQS_HZ.size, ATLAS_DUTIES.size
     speed = np.full((n, nf, nd), np.nan)
     chan = np.full((n, nf, nd, len(CHANNELS)), np.nan)
@@ -206,6 +248,7 @@ def build_atlas(pool: str, *, directory=None, cache_dir=None, robots_per_cell: i
         "channels": list(CHANNEL_NAMES), "hidden_names": list(hidden_names),
         "n_invalid": int((~valid).sum()), "build_seconds_this_call": round(time.perf_counter() - t0, 1),
         "settings": "hexlib.model.sim.SimSettings() defaults (paper timeline)",
+        "inputs_digest": pool_digest(pool) if n == POOLS[pool][1] else f"partial build ({n} robots)",
     }
     atlas = Atlas(pool=pool, diversity=diversity, frequency_hz=ATLAS_FREQS_HZ.copy(),
                   duty_cycle=ATLAS_DUTIES.copy(), speed_mm_s=speed, channels=chan,
@@ -218,7 +261,8 @@ def save_atlas(atlas: "Atlas", path) -> Path:
     """Write an atlas as a compressed ``.npz`` (channels as float32, speeds as float64)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    meta = dict(atlas.meta, pool=atlas.pool, diversity=atlas.diversity, channels=list(atlas.channel_names),
+    meta = dict(atlas.meta, pool=atlas.pool, diversity=atlas.diversity, n_robots=atlas.n_robots,
+                channels=list(atlas.channel_names),
                 hidden_names=list(atlas.hidden_names))
     # channels as float32 keep the files small (the sensing features need ~4 significant digits);
     # speeds stay float64 so tests can compare them bit for bit with fresh simulations
@@ -338,26 +382,86 @@ def synthetic_atlas(n_robots: int, rng: np.random.Generator, pool: str = "synthe
 _CACHE: dict = {}
 
 
-def load_atlas(pool: str = "d1.0", directory=None) -> Atlas:
-    """Load ``data/atlas/<pool>.npz`` (built by ``python -m hexlib.atlas build --pool <pool>``)."""
+def _read_atlas_file(path: Path, pool: str) -> Atlas:
+    """Read and check one atlas file; every failure names the file and the rebuild command."""
+    import zipfile
+
+    fix = _rebuild_hint(pool)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = {"speed_mm_s", "channels", "valid", "hidden", "frequency_hz", "duty_cycle", "meta"} - set(z.files)
+            if missing:
+                raise AtlasError(f"{path} is not a hexlib atlas (missing arrays {sorted(missing)}); {fix}")
+            meta = json.loads(str(z["meta"]))
+            arrays = {k: z[k] for k in ("speed_mm_s", "channels", "valid", "hidden", "frequency_hz", "duty_cycle")}
+    except AtlasError:
+        raise
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, json.JSONDecodeError) as e:
+        # the numpy message is not passed on: for a non-npz file it suggests allow_pickle, which
+        # would execute whatever the file holds
+        raise AtlasError(f"{path} cannot be read as an atlas ({type(e).__name__}); "
+                         f"the file is truncated or not an atlas: {fix}") from None
+    if meta.get("pool") != pool:
+        raise AtlasError(f"{path} holds pool {meta.get('pool')!r}, not {pool!r} (copied or renamed file?); {fix}")
+    n = meta.get("n_robots")
+    nf, nd = arrays["frequency_hz"].size, arrays["duty_cycle"].size
+    nc, nh = len(meta.get("channels", [])), len(meta.get("hidden_names", []))
+    expect = {"speed_mm_s": (n, nf, nd), "channels": (n, nf, nd, nc), "valid": (n,), "hidden": (n, nh)}
+    for key, shape in expect.items():
+        if arrays[key].shape != shape:
+            raise AtlasError(f"{path}: array {key} has shape {arrays[key].shape}, its metadata says {shape}; {fix}")
+    return Atlas(pool=pool, diversity=float(meta["diversity"]), frequency_hz=arrays["frequency_hz"],
+                 duty_cycle=arrays["duty_cycle"], speed_mm_s=arrays["speed_mm_s"],
+                 channels=arrays["channels"].astype(float), channel_names=tuple(meta["channels"]),
+                 valid=arrays["valid"], hidden=arrays["hidden"], hidden_names=tuple(meta["hidden_names"]), meta=meta)
+
+
+def check_atlas(atlas: Atlas, path=None) -> None:
+    """Raise :class:`StaleAtlasError` unless ``atlas`` was built from today's inputs of its pool."""
+    where = path or atlas_path(atlas.pool)
+    stored = atlas.meta.get("inputs_digest")
+    if atlas.pool not in POOLS:
+        return  # not a registered pool (synthetic / test atlases): nothing to compare with
+    current = pool_digest(atlas.pool)
+    if stored != current:
+        raise StaleAtlasError(
+            f"{where} is stale: it was built from other inputs than the current model "
+            f"(stored digest {str(stored)[:12]}, current {current[:12]}; robot parameter files, "
+            f"model version, simulation settings, grid or pool changed); {_rebuild_hint(atlas.pool)}")
+
+
+def load_atlas(pool: str = "d1.0", directory=None, *, check: bool = True) -> Atlas:
+    """Load ``data/atlas/<pool>.npz`` (built by ``python -m hexlib.atlas build --pool <pool>``).
+
+    The file's pool name and array shapes are checked against its metadata and, for the registered
+    pools, its inputs digest against the current model (``check=False`` skips only the latter, for
+    inspecting an old file). Errors name the file and the rebuild command.
+    """
     path = atlas_path(pool, directory)
     if not path.exists():
         raise FileNotFoundError(f"{path} is missing: build it with `python -m hexlib.atlas build --pool {pool}`")
-    key = (str(path), path.stat().st_mtime_ns)
+    st = path.stat()
+    key = (str(path), st.st_mtime_ns, st.st_size)
     if key not in _CACHE:
-        with np.load(path) as z:
-            meta = json.loads(str(z["meta"]))
-            _CACHE[key] = Atlas(
-                pool=pool, diversity=float(meta["diversity"]), frequency_hz=z["frequency_hz"],
-                duty_cycle=z["duty_cycle"], speed_mm_s=z["speed_mm_s"],
-                channels=z["channels"].astype(float), channel_names=tuple(meta["channels"]),
-                valid=z["valid"], hidden=z["hidden"], hidden_names=tuple(meta["hidden_names"]), meta=meta)
-    return _CACHE[key]
+        _CACHE[key] = _read_atlas_file(path, pool)
+    atlas = _CACHE[key]
+    if check:
+        check_atlas(atlas, path)
+    return atlas
 
 
 def atlas_digest(atlas: Atlas) -> str:
-    """Short sha256 of the stored speeds (identifies the data a study ran on)."""
+    """Short sha256 of the stored speeds (identifies the data a study ran on, as printed)."""
     return hashlib.sha256(np.ascontiguousarray(atlas.speed_mm_s).tobytes()).hexdigest()[:12]
+
+
+def content_digest(atlas: Atlas) -> str:
+    """sha256 of everything a study reads from an atlas (speeds, channels, validity, hidden
+    parameters): part of the sweep-cache key, so cached cells die with the data they came from."""
+    h = hashlib.sha256()
+    for arr in (atlas.speed_mm_s, atlas.channels, atlas.valid, atlas.hidden, atlas.frequency_hz, atlas.duty_cycle):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    return h.hexdigest()
 
 
 # ---------------------------------------------------------------------------- objective
@@ -476,6 +580,19 @@ class AtlasObjective(SwarmObjective):
                 f"feature={self.feature!r}, noise_mm_s={self.noise_mm_s})")
 
 
+def atlas_status(pool: str, directory=None) -> str:
+    """``"ok"``, ``"missing"``, ``"stale"`` or ``"unreadable"`` for the atlas file of ``pool``."""
+    try:
+        load_atlas(pool, directory)
+    except FileNotFoundError:
+        return "missing"
+    except StaleAtlasError:
+        return "stale"
+    except AtlasError:
+        return "unreadable"
+    return "ok"
+
+
 # ---------------------------------------------------------------------------- CLI
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m hexlib.atlas", description=__doc__.split("\n")[0])
@@ -486,9 +603,23 @@ def main(argv=None):
     b.add_argument("--n-jobs", type=int, default=1, help="joblib workers (each uses numba threads)")
     b.add_argument("--backend", default=None, help="joblib backend, e.g. 'loky' (default: serial cells)")
     b.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786): run on that cluster")
-    i = sub.add_parser("info", help="describe the stored atlases")
+    b.add_argument("--if-stale", action="store_true",
+                   help="only pools whose file is missing, unreadable or built from other inputs")
+    sub.add_parser("info", help="describe the stored atlases")
+    c = sub.add_parser("check", help="exit 1 if any atlas is missing or stale")
+    c.add_argument("--pool", action="append", choices=sorted(POOLS), help="pool(s); default: all")
     args = p.parse_args(argv)
+    if args.cmd == "check":
+        bad = [pool for pool in (args.pool or list(POOLS)) if atlas_status(pool) != "ok"]
+        for pool in args.pool or list(POOLS):
+            print(f"{pool}: {atlas_status(pool)}")
+        return 1 if bad else 0
     if args.cmd == "build":
+        if args.if_stale:
+            args.pool = [pool for pool in (args.pool or list(POOLS)) if atlas_status(pool) != "ok"]
+            if not args.pool:
+                print("atlases up to date")
+                return 0
         client = None
         if args.scheduler:
             from distributed import Client

@@ -303,8 +303,17 @@ def run_study(configs, seeds, *, n_jobs=1, cache_dir=None, progress="auto", base
     if len(set(labels)) != len(labels):
         raise ValueError(f"config labels must be unique (they name the rows); got {labels}")
     return run_sweep(study_cell, configs, list(seeds), n_jobs=n_jobs, cache_dir=cache_dir, progress=progress,
-                     base_seed=DEFAULT_BASE_SEED if base_seed is None else base_seed, version=STUDY_VERSION,
-                     cell_id="hexlib.studies:study_cell")
+                     base_seed=DEFAULT_BASE_SEED if base_seed is None else base_seed,
+                     version=study_version(configs), cell_id="hexlib.studies:study_cell")
+
+
+def study_version(configs) -> str:
+    """Sweep-cache version of a study: :data:`STUDY_VERSION` plus the content digest of every atlas
+    the configs read, so a rebuilt atlas never serves cells computed from the old one."""
+    from .atlas import content_digest
+
+    pools = sorted({c["pool"] for c in configs})
+    return STUDY_VERSION + "|" + ",".join(f"{p}={content_digest(load_atlas(p))[:16]}" for p in pools)
 
 
 def json_key(config: dict) -> str:

@@ -33,11 +33,13 @@ def _draw(spec: dict, rng: np.random.Generator, diversity: float, size=None, nom
 
 
 def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base: Robot | None = None,
-                 terrain: bool = True) -> list:
+                 terrain: bool = True, spec: dict | None = None) -> list:
     """Draw ``n`` different robots (a list of :class:`Robot`).
 
     ``rng`` must be a ``numpy.random.Generator`` (the same generator state gives the same swarm);
-    ``diversity`` >= 0 scales all spreads; ``terrain=False`` keeps every robot on the base terrain.
+    ``diversity`` >= 0 scales all spreads; ``terrain=False`` keeps every robot on the base terrain;
+    ``spec`` replaces the distributions of ``data/swarm_variance.toml`` (same layout as
+    :func:`hexlib.params.variance_spec`, e.g. from :func:`hexlib.calibration.variance_with`).
     """
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
@@ -48,7 +50,11 @@ def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base:
     base = base or nominal_robot()
     if not isinstance(base, Robot):
         raise ValueError(f"base must be a hexlib Robot, got {type(base).__name__}")
-    spec = variance_spec()
+    if spec is None:
+        spec = variance_spec()
+    elif not isinstance(spec, dict) or not {"per_leg", "per_robot", "terrain"} <= set(spec):
+        raise ValueError("spec must be a dict with sections 'per_leg', 'per_robot' and 'terrain' "
+                         "(the layout of data/swarm_variance.toml)")
     pl, pr, pt = spec["per_leg"], spec["per_robot"], spec["terrain"]
     robots = []
     for k in range(int(n)):

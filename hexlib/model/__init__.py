@@ -1,6 +1,12 @@
 """The hexapod dynamic model: leg beams, equations of motion, fast and reference integrators."""
 
 import hashlib as _hashlib
+
+#: Version of the model's numbers. Bump it whenever a change of the equations, the integrator or the
+#: measurement would change any simulated speed: every stored table (atlases, calibration runs) is
+#: stamped with it and refused once it no longer matches.
+MODEL_VERSION = "model-v1"
+
 from pathlib import Path as _Path
 
 
@@ -35,4 +41,4 @@ _invalidate_stale_numba_cache()
 
 from .sim import SimSettings, SimulationDiverged, SpeedDetails, Trajectory, simulate, walking_speed  # noqa: E402
 
-__all__ = ["SimSettings", "SimulationDiverged", "SpeedDetails", "Trajectory", "simulate", "walking_speed"]
+__all__ = ["MODEL_VERSION", "SimSettings", "SimulationDiverged", "SpeedDetails", "Trajectory", "simulate", "walking_speed"]
