@@ -177,11 +177,33 @@ def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_o
         wry = r10 * bx + r11 * by + r12 * bz
         wrz = r20 * bx + r21 * by + r22 * bz
         px, py, pz = x + wrx, yy + wry, z + wrz
+        h, hs = terrain_height(TER, int(LEG[i, L_SIDE]), px, dx_t, rough)
+        gap = pz - h
+        if apply_transitions and gap >= 0.0:
+            # fast path, foot in flight: no force and the mode becomes AIR, so the velocity, friction
+            # and trial-force work is skipped (the reference, without transitions, keeps the full
+            # path: its switching functions read the trial force of airborne feet too)
+            mode[i] = AIR
+            foot_out[i, 0] = px
+            foot_out[i, 1] = py
+            foot_out[i, 2] = pz
+            foot_out[i, 3] = 0.0
+            foot_out[i, 4] = 0.0
+            foot_out[i, 5] = 0.0
+            foot_out[i, 6] = gap
+            foot_out[i, 7] = 0.0
+            foot_out[i, 8] = 0.0
+            foot_out[i, 9] = 0.0
+            foot_out[i, 10] = bx
+            foot_out[i, 11] = by
+            foot_out[i, 12] = bz
+            foot_out[i, 13] = 0.0
+            foot_out[i, 14] = 0.0
+            foot_out[i, 15] = 0.0
+            continue
         pvx = vx + (wy * wrz - wz * wry) + r00 * ubx + r02 * ubz
         pvy = vy + (wz * wrx - wx * wrz) + r10 * ubx + r12 * ubz
         pvz = vz + (wx * wry - wy * wrx) + r20 * ubx + r22 * ubz
-        h, hs = terrain_height(TER, int(LEG[i, L_SIDE]), px, dx_t, rough)
-        gap = pz - h
         gdot = pvz - hs * pvx
         fn_tr = -kn * gap - cn * gdot
         vt = math.sqrt(pvx * pvx + pvy * pvy)

@@ -28,8 +28,8 @@ N_MEAS = 4
 
 # per-robot scalar outputs
 O_SPEED_X, O_SPEED_Y, O_CONTACT, O_MEAN_Z, O_STATUS, O_T_FAIL, O_N_STROBE, O_MEAN_PITCH, \
-    O_MEAN_ROLL, O_X_END = range(10)
-N_OUT = 10
+    O_MEAN_ROLL, O_X_END, O_EARLY_STOP = range(11)
+N_OUT = 11
 
 STATUS_OK, STATUS_DIVERGED = 0, 1
 Q_LIMIT_M = 5e-3  # a foot deflection above 5 mm is far outside the linear beam model: diverged
@@ -50,8 +50,13 @@ def _healthy(y):
 
 @njit(cache=True)
 def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_phase,
-            out, fsum, fsq, fcnt, rec_y, rec_foot, rec_mode, rec_u):
-    """Integrate one robot for ``n_steps`` steps; fill its outputs (see module docstring)."""
+            out, fsum, fsq, fcnt, rec_y, rec_foot, rec_mode, rec_u, m_min_end=-1, se_abs=-1.0, se_rel=0.0):
+    """Integrate one robot for ``n_steps`` steps; fill its outputs (see module docstring).
+
+    Adaptive window (``se_abs >= 0``): at every cycle start from phase sample ``m_min_end`` on, the
+    run stops once the standard error of the fitted slope is at most ``max(se_abs, se_rel * |slope|)``
+    (m/s); otherwise the window runs to ``m_end`` as usual.
+    """
     dt = P[P_DT]
     freq = P[P_FREQ]
     ton = P[P_TON]
@@ -72,6 +77,8 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_p
     s_tx = 0.0
     s_y = 0.0
     s_ty = 0.0
+    s_xx = 0.0
+    stop = False
     n_win = 0
     contact_acc = 0.0
     z_acc = 0.0
@@ -90,9 +97,8 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_p
         # Forces are evaluated at t0 with the velocities extrapolated to t0 and the drive averaged
         # over [t0 - dt/2, t0 + dt/2], which removes the half-step lag of the plain scheme.
         ua, ub = drive_voltages(t0 - 0.5 * dt, t0 + 0.5 * dt, P)
-        for j in range(10):
-            ye[j] = y[j]
         for j in range(5):
+            ye[j] = y[j]
             ye[5 + j] = y[5 + j] + 0.5 * dt * acc_prev[j]
         for j in range(12):
             ye[10 + j] = y[10 + j]
@@ -149,6 +155,18 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_p
                     s_tx += tm * xm
                     s_y += ym
                     s_ty += tm * ym
+                    if se_abs >= 0.0:
+                        s_xx += xm * xm
+                        if m >= m_min_end and s_n >= 4.0:
+                            dn = s_n * s_tt - s_t * s_t
+                            slope = (s_n * s_tx - s_t * s_x) / dn
+                            stt_c = dn / s_n
+                            ssr = (s_xx - s_x * s_x / s_n) - slope * slope * stt_c
+                            se = math.sqrt(max(ssr, 0.0) / (s_n - 2.0) / stt_c)
+                            if se <= max(se_abs, se_rel * abs(slope)):
+                                stop = True
+                                m_end = m
+                                break
                 if want_phase and m < m_end:
                     fcnt[b] += 1.0
                     for i in range(6):
@@ -179,9 +197,15 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_p
             z_acc += y[2]
             roll_acc += y[3]
             pitch_acc += y[4]
-        for j in range(N_STATE):
-            y_prev[j] = y[j]
+        # only what the measurements interpolate: x, y, and the leg coordinates for phase statistics
+        y_prev[0] = y[0]
+        y_prev[1] = y[1]
+        if want_phase:
+            for j in range(10, N_STATE):
+                y_prev[j] = y[j]
         c_prev = c
+        if stop:
+            break
     den = s_n * s_tt - s_t * s_t
     if status == 0 and s_n >= 3 and den > 0:
         out[0] = (s_n * s_tx - s_t * s_x) / den
@@ -198,11 +222,13 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_p
     out[5] = t_fail
     out[6] = s_n
     out[9] = y[0]
+    out[10] = 1.0 if stop else 0.0
     return n_rec
 
 
 @njit(parallel=True, cache=True)
-def run_batch(P, LEG, TER, Y0, n_steps, m_start, m_end, n_phase, want_phase, out, fsum, fsq, fcnt):
+def run_batch(P, LEG, TER, Y0, n_steps, m_start, m_end, n_phase, want_phase, out, fsum, fsq, fcnt,
+              m_min_end, se_abs, se_rel):
     """All robots in parallel (one thread per robot at a time), no trajectory recording."""
     n = P.shape[0]
     dummy_y = np.zeros((1, N_STATE))
@@ -211,4 +237,5 @@ def run_batch(P, LEG, TER, Y0, n_steps, m_start, m_end, n_phase, want_phase, out
     dummy_u = np.zeros((1, 2))
     for r in prange(n):
         run_one(P[r], LEG[r], TER[r], Y0[r], n_steps[r], m_start[r], m_end[r], n_phase, 0, want_phase,
-                out[r], fsum[r], fsq[r], fcnt[r], dummy_y, dummy_f, dummy_m, dummy_u)
+                out[r], fsum[r], fsq[r], fcnt[r], dummy_y, dummy_f, dummy_m, dummy_u,
+                m_min_end[r], se_abs, se_rel)

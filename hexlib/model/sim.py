@@ -35,6 +35,13 @@ class SimSettings:
     steps_per_period: float = 40.0
     dt_max_s: float = 7.5e-6
     n_phase: int = 36
+    #: "full" measures over the whole window; "adaptive" stops at the first cycle start after
+    #: ``min_window_s`` where the speed's standard error is below max(speed_se_mm_s,
+    #: speed_se_rel * |speed|) - a shorter, slightly different estimate (see notebook 00)
+    window_mode: str = "full"
+    min_window_s: float = 0.1
+    speed_se_mm_s: float = 0.01
+    speed_se_rel: float = 0.002
 
     def __post_init__(self):
         for name, lo, hi in (("settle_s", 0.0, 10.0), ("transient_s", 0.0, 100.0), ("window_s", 1e-4, 100.0)):
@@ -50,6 +57,13 @@ class SimSettings:
         if isinstance(self.n_phase, bool) or int(self.n_phase) != self.n_phase or not 4 <= self.n_phase <= 360:
             raise ValueError(f"n_phase={self.n_phase!r}: must be an integer in [4, 360]")
         object.__setattr__(self, "n_phase", int(self.n_phase))
+        if self.window_mode not in ("full", "adaptive"):
+            raise ValueError(f"window_mode={self.window_mode!r}: valid values are 'full', 'adaptive'")
+        for name, lo, hi in (("min_window_s", 1e-3, self.window_s), ("speed_se_mm_s", 0.0, 100.0),
+                             ("speed_se_rel", 0.0, 1.0)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f"{name}={v!r} is invalid: valid range is [{lo:g}, {hi:g}]")
 
 
 def _settings(settings, kwargs) -> SimSettings:
@@ -86,6 +100,7 @@ class Timeline:
     m_start: np.ndarray
     m_end: np.ndarray
     n_cycles: np.ndarray
+    m_min_end: np.ndarray
 
 
 def timeline(freq, dt, s: SimSettings) -> Timeline:
@@ -94,7 +109,8 @@ def timeline(freq, dt, s: SimSettings) -> Timeline:
     ncyc = np.maximum(np.ceil(s.window_s * freq - 1e-9).astype(np.int64), 2)
     t_end = s.settle_s + (k0 + ncyc) / freq
     n_steps = np.ceil(t_end / dt + 1e-9).astype(np.int64) + 1
-    return Timeline(dt, n_steps, k0 * s.n_phase, (k0 + ncyc) * s.n_phase, ncyc)
+    kmin = np.minimum(np.maximum(np.ceil(s.min_window_s * freq - 1e-9).astype(np.int64), 3), ncyc)
+    return Timeline(dt, n_steps, k0 * s.n_phase, (k0 + ncyc) * s.n_phase, ncyc, (k0 + kmin) * s.n_phase)
 
 
 @dataclass
@@ -159,6 +175,13 @@ def _prepare(robots, frequency_hz, duty_cycle, s):
     return robots, freq, duty, dt, P, LEG, TER, Y0
 
 
+def _adaptive_tolerances(s: SimSettings) -> tuple[float, float]:
+    """(absolute m/s, relative) standard-error tolerances for the fast kernel; -1 = full window."""
+    if s.window_mode == "full":
+        return -1.0, 0.0
+    return s.speed_se_mm_s * 1e-3, s.speed_se_rel
+
+
 def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | None = None,
                   return_details: bool = False, **settings_kwargs):
     """Steady-state forward speed (mm/s) of every robot at its own (frequency, duty cycle).
@@ -176,8 +199,9 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
     fsum = np.zeros((n, s.n_phase, 6, fast.N_MEAS))
     fsq = np.zeros_like(fsum)
     fcnt = np.zeros((n, s.n_phase))
+    se_abs, se_rel = _adaptive_tolerances(s)
     fast.run_batch(P, LEG, TER, Y0, tl.n_steps, tl.m_start, tl.m_end, int(s.n_phase), bool(return_details),
-                   out, fsum, fsq, fcnt)
+                   out, fsum, fsq, fcnt, tl.m_min_end, se_abs, se_rel)
     _check_finite(robots, freq, duty, out)
     speed = out[:, fast.O_SPEED_X] * 1e3
     if not return_details:
@@ -197,7 +221,8 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
         mean_roll_rad=out[:, fast.O_MEAN_ROLL].copy(),
         phase_mean=mean, phase_std=np.sqrt(var),
         phase_deg=np.arange(s.n_phase) * 360.0 / s.n_phase,
-        frequency_hz=freq, duty_cycle=duty, dt_s=dt, n_cycles=tl.n_cycles,
+        frequency_hz=freq, duty_cycle=duty, dt_s=dt,
+        n_cycles=np.maximum(out[:, fast.O_N_STROBE].astype(np.int64) - 1, 0),
     )
 
 
@@ -264,8 +289,10 @@ def simulate(robot: Robot, frequency_hz: float, duty_cycle: float, *, settings: 
     rec_f = np.zeros((n_rec, 6, N_FOOT_OUT))
     rec_m = np.zeros((n_rec, 6), dtype=np.int8)
     rec_u = np.zeros((n_rec, 2))
+    se_abs, se_rel = _adaptive_tolerances(s)
     got = fast.run_one(P[0], LEG[0], TER[0], Y0[0], n_steps, int(tl.m_start[0]), int(tl.m_end[0]),
-                       int(s.n_phase), int(record_every), True, out, fsum, fsq, fcnt, rec_y, rec_f, rec_m, rec_u)
+                       int(s.n_phase), int(record_every), True, out, fsum, fsq, fcnt, rec_y, rec_f, rec_m, rec_u,
+                       int(tl.m_min_end[0]), se_abs, se_rel)
     _check_finite(robots, freq, duty, out[None, :], what="simulate")
     t = np.arange(got) * record_every * dt[0]
     rec_y, rec_f, rec_m, rec_u = rec_y[:got], rec_f[:got], rec_m[:got], rec_u[:got]
