@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv reproduce publish test bench lab clean atlas
+.PHONY: help venv reproduce publish test test-slow golden bench lab clean atlas
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -143,20 +143,30 @@ publish: $(EXECUTED) ## Copy executed notebooks from build/notebooks over notebo
 # ---------------------------------------------------------------------------
 # Tests.  pytest exit status 5 ("no tests collected") is not a failure while
 # the test suite is still being written; any other non-zero status is.
-test: $(STAMP) ## Run unit tests (tests/), then nbval --nbval-lax on notebooks/NN_*.ipynb
+# `make test` = fast unit tests (-m "not slow") + every notebook through nbval at smoke size
+# (HEXLIB_SMOKE=1: small sizes, outputs under build/smoke/); `make test-slow` adds the slow tests
+# (the fresh solve_ivp reference run among them).  Full-size notebooks: `make reproduce`.
+UNIT_MARKS ?= not slow
+test: $(STAMP) ## Unit tests (not slow) + nbval of every notebook at smoke size (HEXLIB_SMOKE=1)
 	$(WARMUP)
-	rc=0; $(TEST_ENV) $(BIN)/python -m pytest -p no:cacheprovider $(PYTEST_OPTS) tests || rc=$$?; \
+	rc=0; $(TEST_ENV) $(BIN)/python -m pytest -p no:cacheprovider -m "$(UNIT_MARKS)" $(PYTEST_OPTS) tests || rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "test: no tests collected in tests/"; \
 	elif [ $$rc -ne 0 ]; then exit $$rc; fi
 	@if [ -z "$(NOTEBOOKS)" ]; then \
 	  echo "test: no notebooks matching notebooks/[0-9][0-9]_*.ipynb -- skipping nbval"; \
 	else \
-	  echo "$(KERNEL_ENV) $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env --nbval-sanitize-with tools/nbval_sanitize.cfg $(NOTEBOOKS)"; \
-	  $(KERNEL_ENV) $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env \
+	  echo "HEXLIB_SMOKE=1 $(KERNEL_ENV) $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env --nbval-sanitize-with tools/nbval_sanitize.cfg $(NOTEBOOKS)"; \
+	  HEXLIB_SMOKE=1 $(KERNEL_ENV) $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env \
 	    --nbval-sanitize-with tools/nbval_sanitize.cfg $(PYTEST_OPTS) $(NOTEBOOKS); \
 	fi
 
-bench: $(STAMP) ## Run the benchmarks (benchmarks/bench.py)
+test-slow: ## make test, slow unit tests included (fresh solve_ivp reference, ~+4 min)
+	$(MAKE) test UNIT_MARKS="slow or not slow"
+
+golden: $(STAMP) ## Recompute the committed reference speeds tests/data/reference_speeds.json (~2.5 min)
+	$(BIN)/python tools/reference_golden.py
+
+bench: $(STAMP) ## Run the benchmarks (benchmarks/bench.py; last line "bench: key=value ...", also build/bench.csv)
 	$(TEST_ENV) $(BIN)/python benchmarks/bench.py
 
 lab: $(STAMP) ## Start JupyterLab on notebooks/

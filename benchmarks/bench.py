@@ -1,12 +1,20 @@
-"""`make bench`: speed of the fast integrator against the scipy reference, measured in one run.
+"""`make bench`: speed of the simulator and of a simulator-in-the-loop optimiser run, in one run.
 
-Prints
-  * fast-path cost per robot-step on ONE thread (sampled robots, paper settings),
-  * wall time of one 200-robot ``walking_speed`` batch on all cores (random f, D in the optimiser box),
-  * the reference integrator's time for the same evaluation of one robot, the fast path's time for
-    that robot on one thread, and their ratio,
-and a machine-readable last line ``bench: us_per_robot_step=... batch200_s=... speedup_vs_reference=...``.
-Timings are the best of a few repeats (this is a shared 2-core VM; the minimum is the least noisy).
+Measures (best of ``--repeats`` where cheap; this is a shared 2-core machine, the minimum is the
+least noisy):
+
+* ``us_per_robot_step``: fast-path cost per robot-step on ONE thread (16 sampled robots, paper
+  settings, random f and D in the optimiser box);
+* ``trial_ms``: one trial of one robot at the default settings (the nominal robot at 500 Hz, D 0.5,
+  and the mean over the 16 sampled robots), one thread;
+* ``batch200_s``: one 200-robot ``walking_speed`` batch on all threads;
+* ``cpso200x50_s``: a 200-robot, 50-iteration CPSO run (Table I) with the simulator in the loop;
+* ``speedup_vs_reference``: the solve_ivp reference's time for one robot's trial over the fast
+  path's (one thread), with both speeds printed;
+* ``peak_rss_mb``.
+
+The last line is machine-readable: ``bench: key=value ...``; the same figures go to
+``build/bench.csv`` (machine facts: never committed). Targets are printed beside each figure.
 """
 
 from __future__ import annotations
@@ -22,6 +30,9 @@ import numpy as np
 import hexlib
 from hexlib.model.reference import reference_walking_speed
 from hexlib.model.sim import SimSettings, _prepare, timeline
+
+TARGETS = {"trial_ms": "<= 8", "batch200_s": "<= 1.0", "cpso200x50_s": "<= 60", "speedup_vs_reference": ">= 100",
+           "us_per_robot_step": "", "peak_rss_mb": ""}
 
 
 def steps_of(robots, f, d, s):
@@ -39,10 +50,11 @@ def best_of(fn, repeats):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--skip-reference", action="store_true", help="omit the (slow, ~1 min) reference run")
+    ap.add_argument("--skip-cpso", action="store_true", help="omit the 200 x 50 CPSO run (~1-5 min)")
     args = ap.parse_args()
     s = SimSettings()
     rng = np.random.default_rng(args.seed)
@@ -52,22 +64,38 @@ def main():
     n_threads = numba.config.NUMBA_NUM_THREADS
     print(f"hexlib bench: {n_threads} numba threads available; settings {s}")
     hexlib.walking_speed(swarm[:2], f[:2], d[:2])  # compile / load the cache
+    figures = {}
 
     numba.set_num_threads(1)
     sub = slice(0, 16)
     n_sub = steps_of(swarm[sub], f[sub], d[sub], s)
     t1 = best_of(lambda: hexlib.walking_speed(swarm[sub], f[sub], d[sub]), args.repeats)
-    us_step = t1 / n_sub * 1e6
-    print(f"fast path, 1 thread : {len(swarm[sub])} robots, {n_sub} robot-steps in {t1:.3f} s "
-          f"-> {us_step:.3f} us per robot-step (target <= 1)")
+    figures["us_per_robot_step"] = t1 / n_sub * 1e6
+    nominal = hexlib.nominal_robot()
+    t_nom = best_of(lambda: hexlib.walking_speed([nominal], 500.0, 0.5), args.repeats)
+    figures["trial_ms"] = t_nom * 1e3
+    print(f"1 thread: {n_sub} robot-steps of 16 robots in {t1:.3f} s -> {figures['us_per_robot_step']:.3f} us per "
+          f"robot-step, {t1 / 16 * 1e3:.1f} ms per trial on average; nominal robot 500 Hz D 0.5: "
+          f"{figures['trial_ms']:.1f} ms per trial (target {TARGETS['trial_ms']})")
 
     numba.set_num_threads(n_threads)
     n_all = steps_of(swarm, f, d, s)
     t200 = best_of(lambda: hexlib.walking_speed(swarm, f, d), args.repeats)
-    print(f"fast path, {n_threads} threads: 200 robots, {n_all} robot-steps in {t200:.3f} s "
-          f"({t200 / n_all * 1e6:.3f} us per robot-step wall; target batch <= 2 s)")
+    figures["batch200_s"] = t200
+    print(f"{n_threads} threads: 200 robots, {n_all} robot-steps in {t200:.3f} s "
+          f"(target {TARGETS['batch200_s']} s)")
 
-    speedup = float("nan")
+    if not args.skip_cpso:
+        from hexlib.optimize import ClusteredParticleSwarm, RobotSwarmObjective
+        from hexlib.sensing import FootHeightFeature
+
+        obj = RobotSwarmObjective(swarm, feature=FootHeightFeature(leg=2, phase_deg=340.0))
+        t = time.perf_counter()
+        res = ClusteredParticleSwarm().run(obj, 50, rng=np.random.default_rng(args.seed), progress=False)
+        figures["cpso200x50_s"] = time.perf_counter() - t
+        print(f"CPSO 200 robots x 50 iterations, simulator in the loop: {res.n_trials_} trials in "
+              f"{figures['cpso200x50_s']:.1f} s (target {TARGETS['cpso200x50_s']} s)")
+
     if not args.skip_reference:
         r, fr, dr = swarm[0], float(f[0]), float(d[0])
         numba.set_num_threads(1)
@@ -77,21 +105,19 @@ def main():
         ref = reference_walking_speed(r, fr, dr)
         t_ref = time.perf_counter() - t
         v_fast = float(hexlib.walking_speed([r], fr, dr)[0])
-        speedup = t_ref / t_fast1
+        figures["speedup_vs_reference"] = t_ref / t_fast1
         print(f"reference (solve_ivp DOP853, events): robot 0 at f={fr:.1f} Hz D={dr:.3f}: {t_ref:.1f} s, "
-              f"{ref.n_events} mode events, {ref.n_rhs} RHS calls; fast path 1 thread {t_fast1 * 1e3:.1f} ms "
-              f"-> speed-up {speedup:.0f}x (target >= 100x); speeds ref {ref.speed_mm_s:.3f} vs fast {v_fast:.3f} mm/s")
-    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"peak RSS {rss_mb:.0f} MB")
-    out = Path(__file__).resolve().parents[1] / "data" / "results" / "bench.csv"
+              f"{ref.n_events} mode events; fast path 1 thread {t_fast1 * 1e3:.1f} ms -> speed-up "
+              f"{figures['speedup_vs_reference']:.0f}x (target {TARGETS['speedup_vs_reference']}); "
+              f"speeds ref {ref.speed_mm_s:.3f} vs fast {v_fast:.3f} mm/s")
+    figures["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    out = Path(__file__).resolve().parents[1] / "build" / "bench.csv"  # machine facts: not committed
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w") as fh:
         fh.write("quantity,value,target\n")
-        fh.write(f"us_per_robot_step_1thread,{us_step:.4f},<= 1\n")
-        fh.write(f"batch200_s_{n_threads}threads,{t200:.3f},<= 2\n")
-        fh.write(f"speedup_vs_reference,{speedup:.1f},>= 100\n")
-        fh.write(f"robot_steps_batch200,{n_all},\n")
-    print(f"bench: us_per_robot_step={us_step:.3f} batch200_s={t200:.2f} speedup_vs_reference={speedup:.0f}")
+        for k, v in figures.items():
+            fh.write(f"{k},{v:.4g},{TARGETS.get(k, '')}\n")
+    print("bench: " + " ".join(f"{k}={v:.4g}" for k, v in figures.items()))
 
 
 if __name__ == "__main__":

@@ -11,30 +11,25 @@ the drive start, or the reference's own event-nudge parameter, moves their speed
 excluded, and the sensitivity that justifies excluding them is itself tested below.
 """
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
-from joblib import Parallel, delayed
 
 import hexlib
 from hexlib.model.reference import reference_walking_speed
 
-SHORT = dict(transient_s=0.1, window_s=0.1)
-POINTS = [(100, 0.5), (200, 0.5), (250, 0.5), (300, 0.5), (350, 0.3), (400, 0.7), (500, 0.3),
-          (600, 0.5), (650, 0.5), (800, 0.5), (800, 0.7), (900, 0.5), (950, 0.4), (1000, 0.5)]
+_spec = importlib.util.spec_from_file_location(
+    "reference_golden", Path(__file__).resolve().parents[1] / "tools" / "reference_golden.py")
+golden = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(golden)
+
+SHORT, POINTS = golden.SHORT, golden.POINTS
 REL_TOL, ABS_TOL_MM_S = 0.02, 0.05
 
 
-def _ref(f, d):
-    return reference_walking_speed(hexlib.nominal_robot(), f, d, **SHORT).speed_mm_s
-
-
-@pytest.fixture(scope="module")
-def reference_speeds():
-    return np.array(Parallel(n_jobs=2)(delayed(_ref)(f, d) for f, d in POINTS))
-
-
-@pytest.mark.reference
-def test_fast_integrator_matches_reference(reference_speeds):
+def _check_agreement(reference_speeds):
     r = hexlib.nominal_robot()
     f = np.array([p[0] for p in POINTS], float)
     d = np.array([p[1] for p in POINTS])
@@ -48,7 +43,26 @@ def test_fast_integrator_matches_reference(reference_speeds):
     assert np.sum(np.abs(reference_speeds) > 1.0) >= 8
 
 
+def test_fast_integrator_matches_committed_reference():
+    """Against tests/data/reference_speeds.json (`make golden`), refused if its inputs changed."""
+    data = golden.load()
+    pts = [(p["frequency_hz"], p["duty_cycle"]) for p in data["points"]]
+    assert pts == [tuple(p) for p in POINTS]
+    _check_agreement(np.array([p["reference_speed_mm_s"] for p in data["points"]]))
+
+
 @pytest.mark.reference
+@pytest.mark.slow
+def test_fast_integrator_matches_fresh_reference():
+    """The same with the reference recomputed now (~2.5 min); also checks the golden file itself."""
+    fresh = np.array(golden.compute())
+    _check_agreement(fresh)
+    stored = np.array([p["reference_speed_mm_s"] for p in golden.load()["points"]])
+    np.testing.assert_allclose(fresh, stored, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.reference
+@pytest.mark.slow
 def test_reference_is_itself_converged():
     """Tightening the reference tolerances changes its speed by far less than the 2 % test tolerance."""
     r = hexlib.nominal_robot()
