@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv reproduce publish test test-slow golden bench lab clean atlas
+.PHONY: help venv reproduce publish test test-slow golden bench lab clean atlas calibration
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -107,7 +107,7 @@ build/notebooks/%.ipynb: notebooks/%.ipynb $(SRC_STAMP) | $(STAMP)
 _prev :=
 $(foreach nb,$(EXECUTED),$(if $(_prev),$(eval $(nb): $(_prev)))$(eval _prev := $(nb)))
 
-# Landscape atlas (input of notebooks 06+): every robot of each pool simulated once on the
+# Landscape atlas (input of notebooks 07+): every robot of each pool simulated once on the
 # frequency x duty-cycle grid.  Committed under data/atlas/.  Each file stores a digest of all its
 # inputs (robots regenerated from the parameter files, model version, settings, grid, pool); the
 # stamp below re-checks it whenever a library or data file changes and rebuilds exactly the
@@ -159,6 +159,9 @@ test: $(STAMP) ## Unit tests (not slow) + nbval of every notebook at smoke size 
 	  HEXLIB_SMOKE=1 $(KERNEL_ENV) $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env \
 	    --nbval-sanitize-with tools/nbval_sanitize.cfg $(PYTEST_OPTS) $(NOTEBOOKS); \
 	fi
+
+calibration: $(STAMP) ## Run the pre-registered calibration (data/calibration.toml) -> data/calibration/ (~1 h on 2 cores, resumable)
+	for st in screen refine confirm heldout; do $(BIN)/python -m hexlib.calibration run $$st; done
 
 test-slow: ## make test, slow unit tests included (fresh solve_ivp reference, ~+4 min)
 	$(MAKE) test UNIT_MARKS="slow or not slow"

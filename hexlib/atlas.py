@@ -1,6 +1,6 @@
 """Landscape atlas: every robot of a fixed pool simulated once on a (frequency x duty-cycle) grid.
 
-Why it exists. The studies beyond the paper (notebooks 06+) run thousands of optimiser runs; at
+Why it exists. The studies beyond the paper (notebooks 07+) run thousands of optimiser runs; at
 ~30 ms per simulated trial on this 2-core machine a single 200-robot x 50-iteration PSO run costs
 five minutes, and the oracle ceiling needs each robot's whole landscape anyway. So each robot of a
 *pool* is simulated once, with the full paper timeline (:class:`hexlib.model.sim.SimSettings`
@@ -68,7 +68,11 @@ POOLS = {
     "d2.0": (2.0, 80, 61002),
     "d0.5": (0.5, 80, 61003),
     "d0.0": (0.0, 1, 61000),
+    "d1.0-uncal": (1.0, 160, 61001),
 }
+#: pools drawn from a named variant of data/model_variants.toml instead of the default model
+#: ("d1.0-uncal": the 160 robots the studies used before calibration, kept as a sensitivity row)
+POOL_VARIANTS = {"d1.0-uncal": "uncalibrated-v1"}
 
 
 @dataclass(frozen=True)
@@ -144,7 +148,7 @@ def pool_robots(pool: str):
     if pool not in POOLS:
         raise ValueError(f"pool={pool!r}: valid pools are {sorted(POOLS)}")
     diversity, n, seed = POOLS[pool]
-    return sample_swarm(n, np.random.default_rng(seed), diversity=diversity)
+    return sample_swarm(n, np.random.default_rng(seed), diversity=diversity, variant=POOL_VARIANTS.get(pool))
 
 
 def _simulate_nodes(robots, freqs, duties):
@@ -197,7 +201,7 @@ def pool_inputs(pool: str) -> dict:
 
     diversity, n, seed = POOLS[pool]
     return {
-        "pool": pool, "diversity": diversity, "n_robots": n, "seed": seed,
+        "pool": pool, "diversity": diversity, "n_robots": n, "seed": seed, "variant": POOL_VARIANTS.get(pool),
         "robots": [repr(r) for r in pool_robots(pool)],
         "model_version": MODEL_VERSION,
         "settings": repr(SimSettings()), "atlas_version": ATLAS_VERSION,

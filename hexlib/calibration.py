@@ -198,3 +198,306 @@ def run_screen(configs, protocol: dict | None = None, *, cache_dir=None, progres
         sub = [c for c in configs if c["n_robots"] == n]
         parts.append(run_levels(sub, screen_seeds(protocol, n), cache_dir=cache_dir, progress=progress))
     return pd.concat(parts, ignore_index=True)
+
+
+# ---------------------------------------------------------------------------------- held-out runs
+HELD_OUT_ALGORITHMS = ("pso", "cpso", "sa", "individual", "population")
+
+
+def committed_feature():
+    """The sensing feature chosen by the feature notebook (``data/results/sensing_feature.json``)."""
+    from .experiments import load_feature_choice
+
+    path = DATA_DIR / "results" / "sensing_feature.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing: it is written by the phase-plot / sensing-feature notebook")
+    return load_feature_choice(path)
+
+
+def heldout_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
+    """One run of ``config["algorithm"]`` (Table I / paper defaults) on a calibration swarm.
+
+    Same stream split as :func:`pso_level_cell` (swarm, start, run), so every algorithm of a seed
+    optimises the same robots from the same start. Rows of ``kind == "iteration"``: swarm means per
+    iteration of the current speed (for SA the chain's current state), of the best speed seen, and
+    the slow / fast fractions of the trials; rows of ``kind == "robot"``: per robot, the accepted SA
+    proposals (NaN for the other algorithms) and the final current speed.
+    """
+    from .optimize import (ClusteredParticleSwarm, IndividualAlgorithm, PopulationAlgorithm, RobotSwarmObjective,
+                           SimulatedAnnealing)
+
+    alg = config["algorithm"]
+    if alg not in HELD_OUT_ALGORITHMS:
+        raise ValueError(f"algorithm={alg!r}: valid values are {HELD_OUT_ALGORITHMS}")
+    v0, sigma = check_knobs(config["drive_voltage_v"], config["root_height_sigma_m"])
+    swarm_rng, init_rng, run_rng = rng.spawn(3)
+    robots = calibration_swarm(int(config["n_robots"]), swarm_rng, v0, sigma)
+    init = initial_positions(SearchSpace(), len(robots), init_rng)
+    opt = {"pso": ParticleSwarm, "cpso": ClusteredParticleSwarm, "sa": SimulatedAnnealing,
+           "individual": IndividualAlgorithm, "population": PopulationAlgorithm}[alg]()
+    obj = RobotSwarmObjective(robots, feature=committed_feature() if alg == "cpso" else None)
+    res = opt.run(obj, int(config["n_iterations"]), rng=run_rng, init=init, progress=False)
+    h = res.history
+    cur = "current_speed_mm_s" if alg == "sa" else "speed_mm_s"
+    g = h.groupby("iteration")
+    it = pd.DataFrame({
+        "mean_speed_mm_s": g[cur].mean(),
+        "mean_best_speed_mm_s": g["best_speed_mm_s"].mean(),
+        "frac_slow": g["speed_mm_s"].apply(lambda s: float(np.mean(s < 2.0))),
+        "frac_fast": g["speed_mm_s"].apply(lambda s: float(np.mean(s > 5.0))),
+    }).reset_index()
+    it.insert(0, "kind", "iteration")
+    last = h[h["iteration"] == h["iteration"].max()].sort_values("robot")
+    acc = (h[h["iteration"] > 0].groupby("robot")["accepted"].sum().astype(float).to_numpy()
+           if alg == "sa" else np.full(len(robots), np.nan))
+    rob = pd.DataFrame({"kind": "robot", "robot": np.arange(len(robots)), "accepted": acc,
+                        "final_speed_mm_s": last[cur].to_numpy(float)})
+    if res.groups_ is not None:
+        it["n_groups"] = int(np.unique(np.asarray(res.groups_)).size)
+    return pd.concat([it, rob], ignore_index=True)
+
+
+def heldout_plan(protocol: dict, point: dict) -> list[tuple[list[dict], list[int]]]:
+    """The held-out runs of the protocol at the calibrated ``point``: (configs, seeds) pairs."""
+    p = protocol["procedure"]
+    k = {"drive_voltage_v": float(point["drive_voltage_v"]), "root_height_sigma_m": float(point["root_height_sigma_m"])}
+    return [
+        ([dict(k, algorithm="sa", n_robots=50, n_iterations=100)], list(p["confirm_seeds_50"][:5])),
+        ([dict(k, algorithm=a, n_robots=200, n_iterations=50) for a in ("pso", "cpso")], [9500, 9501, 9502, 9503, 9504]),
+        ([dict(k, algorithm=a, n_robots=50, n_iterations=20) for a in ("individual", "population")], [9510, 9511, 9512]),
+    ]
+
+
+def run_heldout(protocol: dict, point: dict, *, cache_dir=None, progress="auto") -> pd.DataFrame:
+    from .sweep import run_sweep
+
+    parts = [run_sweep(heldout_cell, configs, seeds, cache_dir=cache_dir, n_jobs=1, progress=progress,
+                       version=CALIBRATION_VERSION, cell_id="hexlib.calibration:heldout_cell")
+             for configs, seeds in heldout_plan(protocol, point)]
+    return pd.concat(parts, ignore_index=True)
+
+
+def confirm_configs(protocol: dict, point: dict) -> list[tuple[dict, list[int]]]:
+    p = protocol["procedure"]
+    k = {"drive_voltage_v": float(point["drive_voltage_v"]), "root_height_sigma_m": float(point["root_height_sigma_m"])}
+    n_it = int(p["confirm_n_iterations"])
+    return [(dict(k, n_robots=200, n_iterations=n_it), list(p["confirm_seeds_200"])),
+            (dict(k, n_robots=50, n_iterations=n_it), list(p["confirm_seeds_50"]))]
+
+
+def run_confirm(protocol: dict, point: dict, *, cache_dir=None, progress="auto") -> pd.DataFrame:
+    return pd.concat([run_levels([c], seeds, cache_dir=cache_dir, progress=progress)
+                      for c, seeds in confirm_configs(protocol, point)], ignore_index=True)
+
+
+# ---------------------------------------------------------------------------------- verdicts
+def t_interval(x, level: float = 0.95) -> tuple[float, float, float]:
+    """Mean and its t interval (scipy.stats)."""
+    from scipy import stats
+
+    x = np.asarray(x, float)
+    m = float(x.mean())
+    if x.size < 2:
+        return m, np.nan, np.nan
+    lo, hi = stats.t.interval(level, x.size - 1, loc=m, scale=stats.sem(x))
+    return m, float(lo), float(hi)
+
+
+def target_verdicts(confirm: pd.DataFrame, protocol: dict) -> pd.DataFrame:
+    """Each target's confirmation mean over seeds with its 95 % t interval and the pre-registered verdict."""
+    lv = level_at(confirm, 10)
+    rows = []
+    for name, t in protocol["targets"].items():
+        sub = lv[lv["n_robots"] == t["n_robots"]]
+        m, lo, hi = t_interval(sub["level_mm_s"])
+        band = (t["paper_value_mm_s"] * (1 - t["tolerance_rel"]), t["paper_value_mm_s"] * (1 + t["tolerance_rel"]))
+        ok = bool(sub["level_mm_s"].notna().all() and band[0] <= m <= band[1])
+        rows.append({"target": name, "n_robots": t["n_robots"], "seeds": len(sub), "paper_mm_s": t["paper_value_mm_s"],
+                     "band_lo": band[0], "band_hi": band[1], "mean_mm_s": m, "ci_lo": lo, "ci_hi": hi,
+                     "sd_over_seeds": float(sub["level_mm_s"].std()), "verdict": "met" if ok else "not met"})
+    return pd.DataFrame(rows)
+
+
+def heldout_verdicts(confirm: pd.DataFrame, heldout: pd.DataFrame, protocol: dict) -> pd.DataFrame:
+    """Every held-out check of the protocol, evaluated by its pre-registered rule."""
+    from .experiments import iterations_to_steady_state
+
+    it = heldout[heldout["kind"] == "iteration"]
+    rob = heldout[heldout["kind"] == "robot"]
+    H = protocol["held_out"]
+    rows = []
+
+    def add(name, value, text, ok, ci=(np.nan, np.nan)):
+        rows.append({"check": name, "paper": H[name]["paper"], "rule": H[name]["rule"], "value": value,
+                     "ci_lo": ci[0], "ci_hi": ci[1], "ours": text, "verdict": "reproduced" if ok else "not reproduced"})
+
+    # PSO / SA ratio on the same 50-robot swarms
+    sa = rob[(rob["algorithm"] == "sa")].groupby("seed")["final_speed_mm_s"].mean()
+    c50 = confirm[(confirm["n_robots"] == 50)]
+    pso19 = c50[c50["iteration"] == c50["iteration"].max()].set_index("seed")["mean_speed_mm_s"]
+    ratio = (pso19.reindex(sa.index) / sa).dropna()
+    m, lo, hi = t_interval(ratio)
+    add("pso_vs_sa_ratio", m, f"{m:.2f} [{lo:.2f}, {hi:.2f}] over {ratio.size} swarms "
+        f"(PSO {pso19.reindex(sa.index).mean():.2f} vs SA {sa.mean():.2f} mm/s)", 0.65 <= m <= 1.00, (lo, hi))
+    acc = rob[rob["algorithm"] == "sa"]["accepted"]
+    med = float(acc.median())
+    n_prop = int(it[it["algorithm"] == "sa"]["iteration"].max())
+    add("sa_acceptance", med, f"median {med:.0f} of {n_prop} (range {acc.min():.0f}-{acc.max():.0f}, {acc.size} robots)",
+        10 <= med <= 30)
+    curve = c50.groupby("iteration")["mean_speed_mm_s"].mean().to_numpy()
+    k50 = iterations_to_steady_state(curve, 0.05)
+    add("pso_settling_50", k50, f"iteration {k50} ({c50['seed'].nunique()} swarms of 50)", 3 <= k50 <= 9)
+    f10 = it[it["algorithm"].isin(["pso", "cpso"])]
+    ks = {a: iterations_to_steady_state(f10[f10["algorithm"] == a].groupby("iteration")["mean_speed_mm_s"].mean()
+                                        .to_numpy(), 0.05) for a in ("pso", "cpso")}
+    add("fig10_flat_by_10", max(ks.values()), f"PSO {ks['pso']}, CPSO {ks['cpso']} ({f10['seed'].nunique()} swarms of 200)",
+        max(ks.values()) <= 15)
+    c200 = confirm[(confirm["n_robots"] == 200) & (confirm["iteration"] == 0)]
+    fs, ff = float(c200["frac_slow"].mean()), float(c200["frac_fast"].mean())
+    add("speed_classes", min(fs, ff), f"< 2 mm/s: {fs:.2f}, > 5 mm/s: {ff:.2f} of initial trials", fs >= 0.05 and ff >= 0.05)
+    ind = it[it["algorithm"] == "individual"]
+    last = ind["iteration"].max()
+    r_ind = (ind[ind["iteration"] == last].set_index("seed")["mean_speed_mm_s"]
+             / ind[ind["iteration"] == last].set_index("seed")["mean_best_speed_mm_s"])
+    m, lo, hi = t_interval(r_ind)
+    add("individual_unstable_2param", m, f"final / best seen {m:.2f} [{lo:.2f}, {hi:.2f}] ({r_ind.size} swarms)",
+        m <= 0.70, (lo, hi))
+    pop = it[it["algorithm"] == "population"]
+    last = pop["iteration"].max()
+    s0 = pop[pop["iteration"] == 0].set_index("seed")["mean_speed_mm_s"]
+    sl = pop[pop["iteration"] == last].set_index("seed")["mean_speed_mm_s"]
+    rel = (sl / s0 - 1.0)
+    m, lo, hi = t_interval(rel)
+    add("population_slight_gain", m, f"{100 * m:+.0f} % [{100 * lo:+.0f}, {100 * hi:+.0f}] ({rel.size} swarms)",
+        0 < m <= 0.5, (lo, hi))
+    last = f10["iteration"].max()
+    e = f10[f10["iteration"] == last].pivot(index="seed", columns="algorithm", values="mean_speed_mm_s")
+    dif = e["cpso"] - e["pso"]
+    m, lo, hi = t_interval(dif)
+    add("cpso_minus_pso_sign", m, f"{m:+.3f} [{lo:+.3f}, {hi:+.3f}] mm/s ({dif.size} paired swarms of 200)",
+        m > 0 and lo > 0, (lo, hi))
+    return pd.DataFrame(rows)
+
+
+# ---------------------------------------------------------------------------------- the committed tables
+def protocol_digest(protocol_path: Path | str = CALIBRATION_FILE) -> str:
+    """sha256 of what the calibration tables depend on: the protocol file, the nominal robot, the
+    variance file, MODEL_VERSION and the simulation settings."""
+    import hashlib
+
+    from .model import MODEL_VERSION
+    from .model.sim import SimSettings
+    import json
+
+    # the two knobs are set explicitly by every calibration run, so their values in the parameter
+    # files (today's defaults) are left out: writing the calibrated values there keeps the tables valid
+    base = nominal_robot()
+    base = base.replace(drive=Drive(voltage_v=0.0, tripod_shift=base.drive.tripod_shift))
+    spec = {sec: {k: {kk: vv for kk, vv in v.items() if kk != "source"} for k, v in ent.items()}
+            for sec, ent in variance_with(0.0).items()}
+    h = hashlib.sha256()
+    h.update(Path(protocol_path).read_bytes())
+    h.update(repr(base).encode())
+    h.update(json.dumps(spec, sort_keys=True).encode())
+    h.update(MODEL_VERSION.encode())
+    h.update(repr(SimSettings()).encode())
+    return h.hexdigest()
+
+
+CALIBRATION_DIR = DATA_DIR / "calibration"
+_STAGE_OF = {"stage1_runs": "screen", "screen_points": "refine", "chosen_point": "refine",
+             "confirm_runs": "confirm", "targets": "confirm", "heldout_runs": "heldout", "heldout": "heldout"}
+
+
+class StaleCalibrationError(ValueError):
+    """Calibration tables computed from other inputs than the current model and protocol."""
+
+
+def load_tables(directory: Path | str = CALIBRATION_DIR) -> dict:
+    """The committed calibration tables; refused (naming the folder and the command) when stale."""
+    import json
+
+    d = Path(directory)
+    stamp = d / "inputs_digest.txt"
+    if not stamp.exists():
+        raise FileNotFoundError(f"{stamp} is missing: run `make calibration` "
+                                "(python -m hexlib.calibration run screen|refine|confirm|heldout)")
+    if stamp.read_text().strip() != protocol_digest():
+        raise StaleCalibrationError(
+            f"the calibration tables in {d} were computed from another model, parameter file or protocol "
+            "than the current one; recompute them with `make calibration`")
+    out = {}
+    for name, stage in _STAGE_OF.items():
+        path = d / (f"{name}.json" if name == "chosen_point" else f"{name}.csv")
+        if not path.exists():
+            raise FileNotFoundError(f"{path} is missing: run `python -m hexlib.calibration run {stage}`")
+        out[name] = json.loads(path.read_text()) if path.suffix == ".json" else pd.read_csv(path)
+    return out
+
+
+def recheck_run(runs: pd.DataFrame, *, drive_voltage_v, root_height_sigma_m, n_robots, n_iterations, seed) -> bool:
+    """Re-simulate one stored :func:`pso_level_cell` run; True if identical, else AssertionError."""
+    from .sweep import DEFAULT_BASE_SEED, cell_rng
+
+    cfg = dict(drive_voltage_v=float(drive_voltage_v), root_height_sigma_m=float(root_height_sigma_m),
+               n_robots=int(n_robots), n_iterations=int(n_iterations))
+    sel = runs
+    for k, v in dict(cfg, seed=int(seed)).items():
+        sel = sel[np.isclose(sel[k].astype(float), float(v), rtol=0, atol=1e-15)]
+    if sel.empty:
+        raise ValueError(f"no stored run with {cfg}, seed {seed}")
+    fresh = pso_level_cell(cfg, cell_rng(DEFAULT_BASE_SEED, int(seed)))
+    cols = ["iteration", "mean_speed_mm_s", "mean_best_speed_mm_s", "frac_slow", "frac_fast"]
+    a = sel[cols].reset_index(drop=True).astype(float)
+    b = fresh[cols].reset_index(drop=True).astype(float)
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    return True
+
+
+def main(argv=None) -> int:
+    """``python -m hexlib.calibration run STAGE``: screen, refine, confirm, heldout (resumable)."""
+    import argparse
+    import json
+
+    ap = argparse.ArgumentParser(prog="python -m hexlib.calibration", description=main.__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("stage", choices=["screen", "refine", "confirm", "heldout"])
+    args = ap.parse_args(argv)
+    proto = load_protocol()
+    out, cache = CALIBRATION_DIR, CALIBRATION_DIR / "cache"
+    out.mkdir(parents=True, exist_ok=True)
+    if args.stage == "screen":
+        tab = run_screen(screen_configs(proto, 1), proto, cache_dir=cache)
+        tab.to_csv(out / "stage1_runs.csv", index=False)
+        screen_points(tab, proto).to_csv(out / "stage1_points.csv", index=False)
+    elif args.stage == "refine":
+        best = pd.read_csv(out / "stage1_points.csv").iloc[0]
+        tab = run_screen(screen_configs(proto, 2, around=best), proto, cache_dir=cache)
+        tab.to_csv(out / "stage2_runs.csv", index=False)
+        both = pd.concat([pd.read_csv(out / "stage1_runs.csv"), tab], ignore_index=True).drop_duplicates(
+            ["drive_voltage_v", "root_height_sigma_m", "n_robots", "seed", "iteration"])
+        pts = screen_points(both, proto)
+        pts.to_csv(out / "screen_points.csv", index=False)
+        chosen = pts.iloc[0]
+        (out / "chosen_point.json").write_text(json.dumps(
+            {"drive_voltage_v": float(chosen["drive_voltage_v"]),
+             "root_height_sigma_m": float(chosen["root_height_sigma_m"]), "loss": float(chosen["loss"]),
+             "rule": "minimum pre-registered MAP loss over the stage-1 grid and the stage-2 line"}, indent=1) + "\n")
+    else:
+        point = json.loads((out / "chosen_point.json").read_text())
+        if args.stage == "confirm":
+            tab = run_confirm(proto, point, cache_dir=cache)
+            tab.to_csv(out / "confirm_runs.csv", index=False)
+            target_verdicts(tab, proto).to_csv(out / "targets.csv", index=False)
+        else:
+            tab = run_heldout(proto, point, cache_dir=cache)
+            tab.to_csv(out / "heldout_runs.csv", index=False)
+            heldout_verdicts(pd.read_csv(out / "confirm_runs.csv"), tab, proto).to_csv(out / "heldout.csv", index=False)
+    (out / "inputs_digest.txt").write_text(protocol_digest() + "\n")
+    print(f"stage {args.stage}: tables written to {out}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -122,7 +122,7 @@ def select_feature(scan: pd.DataFrame, measure: str = "z", stat: str = "mean") -
 
 
 def save_feature_choice(feature: FootPhaseFeature, path, criterion: str, score: float) -> None:
-    """Write the chosen feature and why it was chosen (JSON), for notebook 05 to read."""
+    """Write the chosen feature and why it was chosen (JSON), for notebook 06 to read."""
     d = {"measure": feature.measure, "leg": int(feature.leg), "leg_name": LEG_NAMES[feature.leg],
          "phase_deg": float(feature.phase_deg), "stat": feature.stat, "criterion": criterion, "score": float(score)}
     Path(path).write_text(json.dumps(d, indent=2) + "\n")
@@ -163,7 +163,7 @@ def paired_runs(optimizers: dict, swarm, n_iterations: int, rng: np.random.Gener
     return out
 
 
-# ============================================================================ optimisation notebooks 03-05
+# ============================================================================ optimisation notebooks 04-06
 
 
 def sign_flips(values, min_change: float = 0.0) -> int:

@@ -24,6 +24,7 @@ import numpy as np
 DATA_DIR = Path(__file__).resolve().parents[1] / "data"
 NOMINAL_FILE = DATA_DIR / "nominal_robot.toml"
 VARIANCE_FILE = DATA_DIR / "swarm_variance.toml"
+VARIANTS_FILE = DATA_DIR / "model_variants.toml"
 
 LEG_NAMES = ("L1", "L2", "L3", "R1", "R2", "R3")
 #: tripod membership of each leg in LEG_NAMES order: A = {L1, R2, L3}, B = {R1, L2, R3}
@@ -281,3 +282,28 @@ def nominal_robot() -> Robot:
 def variance_spec() -> dict:
     """The sampling distributions of ``data/swarm_variance.toml``."""
     return _load(VARIANCE_FILE)
+
+
+def model_variants() -> dict:
+    """The named knob settings of ``data/model_variants.toml`` (name -> values and source)."""
+    d = _load(VARIANTS_FILE)
+    return dict(d.get("variants", {}))
+
+
+def model_variant(name: str) -> tuple["Robot", dict]:
+    """Base robot and sampling distributions of a named variant, for ``sample_swarm(base=, spec=)``.
+
+    A variant sets the drive amplitude of every robot and the leg root-height scatter; everything
+    else is the default model.
+    """
+    import copy
+
+    variants = model_variants()
+    if name not in variants:
+        raise ValueError(f"variant={name!r}: valid variants are {sorted(variants)} (data/model_variants.toml)")
+    v = variants[name]
+    base = nominal_robot()
+    base = base.replace(drive=Drive(voltage_v=float(v["drive_voltage_v"]), tripod_shift=base.drive.tripod_shift))
+    spec = copy.deepcopy(variance_spec())
+    spec["per_leg"]["root_height_offset_m"]["sigma"] = float(v["root_height_sigma_m"])
+    return base, spec

@@ -1,4 +1,4 @@
-"""Studies beyond the paper (notebooks 06+): one sweep cell per (configuration, seed) and the statistics.
+"""Studies beyond the paper (notebooks 07+): one sweep cell per (configuration, seed) and the statistics.
 
 A cell (:func:`study_cell`) draws a swarm of tabulated robots from an atlas pool
 (:mod:`hexlib.atlas`), runs one optimiser for ``n_iter`` trials per robot from random initial
@@ -14,7 +14,7 @@ positions and returns one row per iteration with:
 * ``mean_norm_score`` - mean over robots of ``(deployed - worst) / (oracle - worst)``, ``worst``
   being the robot's lowest tabulated speed: 0 = the worst setting, 1 = the best. Unlike
   ``frac_oracle`` it stays meaningful when some robots only have negative speeds (robots that slide
-  down a slope at large diversity, notebook 07).
+  down a slope at large diversity, notebook 08).
 
 Every algorithm gets the same budget: ``n_iter`` trials per robot, iteration 0 being the shared
 initial trial. The random stream of a cell is split as ``swarm, init, run = rng.spawn(3)`` in that

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .params import N_LEGS, LegVariation, Robot, nominal_robot, variance_spec
+from .params import N_LEGS, LegVariation, Robot, model_variant, nominal_robot, variance_spec
 
 
 def _draw(spec: dict, rng: np.random.Generator, diversity: float, size=None, nominal: float = 0.0):
@@ -33,14 +33,20 @@ def _draw(spec: dict, rng: np.random.Generator, diversity: float, size=None, nom
 
 
 def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base: Robot | None = None,
-                 terrain: bool = True, spec: dict | None = None) -> list:
+                 terrain: bool = True, spec: dict | None = None, variant: str | None = None) -> list:
     """Draw ``n`` different robots (a list of :class:`Robot`).
 
     ``rng`` must be a ``numpy.random.Generator`` (the same generator state gives the same swarm);
     ``diversity`` >= 0 scales all spreads; ``terrain=False`` keeps every robot on the base terrain;
     ``spec`` replaces the distributions of ``data/swarm_variance.toml`` (same layout as
-    :func:`hexlib.params.variance_spec`, e.g. from :func:`hexlib.calibration.variance_with`).
+    :func:`hexlib.params.variance_spec`, e.g. from :func:`hexlib.calibration.variance_with`);
+    ``variant`` names a knob setting of ``data/model_variants.toml`` (e.g. ``"uncalibrated-v1"``)
+    and replaces both ``base`` and ``spec``.
     """
+    if variant is not None:
+        if base is not None or spec is not None:
+            raise ValueError("give either variant or base/spec, not both")
+        base, spec = model_variant(variant)
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     if isinstance(n, bool) or int(n) != n or n < 1:

@@ -144,7 +144,7 @@ def test_worst_speed_and_sliding_mask(syn):
 
 
 def test_committed_pools_sliding_robots():
-    """Only the 2x-spread pool holds robots that cannot stand on their slope (see notebook 07)."""
+    """Only the 2x-spread pool holds robots that cannot stand on their slope (see notebook 08)."""
     assert not load_atlas("d1.0").slides_on_slope().any()
     assert not load_atlas("d0.5").slides_on_slope().any()
     assert load_atlas("d2.0").slides_on_slope().sum() == 7

@@ -1,4 +1,4 @@
-"""Helpers of hexlib.experiments used by notebooks 03-05, on cheap synthetic swarms."""
+"""Helpers of hexlib.experiments used by notebooks 04-06, on cheap synthetic swarms."""
 
 import numpy as np
 import pandas as pd

@@ -25,6 +25,6 @@ def test_findings_block_covers_every_study():
     block = text.split("<!-- findings:start -->", 1)[1].split("<!-- findings:end -->", 1)[0]
     rows = [line for line in block.splitlines() if line.startswith("| ") and not line.startswith("| Question")]
     studies = {line.rstrip(" |").rsplit("|", 1)[1].strip() for line in rows}
-    assert studies == {"06", "07", "08", "09", "10", "11"}, studies
+    assert studies == {"07", "08", "09", "10", "11", "12"}, studies
     # every finding carries an interval, or says plainly that it has none
     assert all("[" in line or "no CI" in line for line in rows)

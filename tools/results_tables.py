@@ -43,15 +43,15 @@ def _fmt(x, nd=2, pct=False):
 
 
 def claims_rows():
-    s4 = _summary("04_summary.csv")
-    s5 = _summary("05_summary.csv")
+    s4 = _summary("05_summary.csv")
+    s5 = _summary("06_summary.csv")
     rows = []
     it = _get(s4, "pso_iterations_to_steady_robot")
     med = _get(s4, "swarm_pso_iterations_to_steady_median")
     rows.append(("PSO settles in ~6 iterations for a robot in a swarm of 50", "6",
                  f"{_fmt(it, 0)} (followed robot); {_fmt(med, 0)} (median over the 50)",
                  "—" if math.isnan(it) else ("holds" if it <= 10 else "does not hold"),
-                 "holds if <= 10 iterations (5 % band, notebook 04)"))
+                 "holds if <= 10 iterations (5 % band, notebook 05)"))
     acc = _get(s4, "sa_accepted_steps")
     rows.append(("SA accepts ~20 of its 100 small steps", "20", _fmt(acc, 0),
                  "—" if math.isnan(acc) else ("holds" if 10 <= acc <= 30 else "does not hold"), "holds if 10-30"))
@@ -61,7 +61,7 @@ def claims_rows():
                  "PSO final / SA final for the followed robot; holds if < 1"))
     sratio = _get(s4, "swarm_pso_vs_sa_mean_ratio")
     frac = _get(s4, "swarm_frac_robots_lower_with_pso")
-    pr = RES / "04_per_robot.csv"
+    pr = RES / "05_per_robot.csv"
     med_ratio = float(pd.read_csv(pr)["pso_vs_sa_ratio"].median()) if pr.exists() else math.nan
     rows.append(("… the same comparison over all 50 robots (SA run on each)", "0.70",
                  f"{_fmt(sratio)} ratio of means, {_fmt(med_ratio)} median per robot "
@@ -141,59 +141,59 @@ def _band(row, col, nd=2):
 
 def findings_rows():
     rows = []
-    s6, p6 = _csv("06_summary.csv"), _csv("06_paired.csv")
+    s6, p6 = _csv("07_summary.csv"), _csv("07_paired.csv")
     if s6 is not None and p6 is not None:
         S = s6.set_index("label")
         n = int(S["n_seeds"].iloc[0])
         parts = [f"{lab} {_band(S.loc[lab], 'frac_oracle')}" for lab in S.index]
         rows.append(("How close to each robot's best do the algorithms get (50 trials per robot)?",
-                     f"final deployed / oracle, mean [95 % CI] over {n} swarms: " + "; ".join(parts), "06"))
-        for metric, it, what in (("mean_speed_mm_s", "10", "mean speed at iteration 10 (the paper's reading)"),
+                     f"final deployed / oracle, mean [95 % CI] over {n} swarms: " + "; ".join(parts), "07"))
+        for metric, it, what in (("mean_speed_mm_s", "11", "mean speed at iteration 10 (the paper's reading)"),
                                  ("mean_speed_mm_s", "last", "final mean speed (paper's measure)"),
                                  ("frac_oracle", "last", "final deployed / oracle")):
             r = _pair(p6, "pso", "cpso[feature]", metric, iteration=it)
             if r is not None:
                 txt, v = _diff(r)
                 rows.append((f"CPSO − PSO, {what}", f"{txt} ({v}); CPSO ahead on {r['prob_b_better']:.0%} of "
-                             f"swarms, Wilcoxon p = {r['p_wilcoxon']:.2g}", "06"))
+                             f"swarms, Wilcoxon p = {r['p_wilcoxon']:.2g}", "07"))
         for a, b, what in (("random", "pso", "PSO − random search"), ("random", "cpso[feature]", "CPSO − random search"),
                            ("pso", "sa", "SA − PSO")):
             r = _pair(p6, a, b)
             if r is not None:
                 txt, v = _diff(r)
                 rows.append((f"{what} (final deployed / oracle)", f"{txt} ({v}); ahead on {r['prob_b_better']:.0%}",
-                             "06"))
-    sc = _csv("06_simulator_check.csv")
+                             "07"))
+    sc = _csv("07_simulator_check.csv")
     if sc is not None:
         v = sc.set_index(["objective", "label"])["frac_oracle"]
         rows.append(("Does the random-search lead survive with the simulator in the loop? (final deployed / oracle)",
                      f"one swarm, no CI: simulator PSO {v[('simulator', 'pso')]:.2f}, random "
                      f"{v[('simulator', 'random')]:.2f}; atlas PSO {v[('atlas', 'pso')]:.2f}, random "
-                     f"{v[('atlas', 'random')]:.2f}", "06"))
-    s7, p7 = _csv("07_summary.csv"), _csv("07_paired.csv")
+                     f"{v[('atlas', 'random')]:.2f}", "07"))
+    s7, p7 = _csv("08_summary.csv"), _csv("08_paired.csv")
     if s7 is not None and p7 is not None:
         pso = s7[s7["algorithm"] == "pso"].sort_values("diversity")
         rows.append(("Does PSO get worse as robots grow more diverse? (final score (deployed − worst) / "
                      "(oracle − worst), by diversity)",
                      "PSO: " + "; ".join(f"{r['diversity']:g}: {_band(r, 'mean_norm_score')}"
-                                         for _, r in pso.iterrows()), "07"))
+                                         for _, r in pso.iterrows()), "08"))
         d = p7[(p7["a"].str.startswith("pso@")) & (p7["metric"] == "mean_norm_score")].sort_values("diversity")
         rows.append(("Does clustering matter more as diversity grows? (CPSO − PSO, final score)",
-                     "; ".join(f"{r['diversity']:g}: {_diff(r)[0]}" for _, r in d.iterrows()), "07"))
+                     "; ".join(f"{r['diversity']:g}: {_diff(r)[0]}" for _, r in d.iterrows()), "08"))
         d = p7[(p7["a"].str.startswith("random@")) & (p7["metric"] == "mean_norm_score")].sort_values("diversity")
         rows.append(("PSO − random search by diversity (final score)",
-                     "; ".join(f"{r['diversity']:g}: {_diff(r)[0]}" for _, r in d.iterrows()), "07"))
-    p8 = _csv("08_paired.csv")
+                     "; ".join(f"{r['diversity']:g}: {_diff(r)[0]}" for _, r in d.iterrows()), "08"))
+    p8 = _csv("09_paired.csv")
     if p8 is not None:
         d = p8[(p8["a"] == "cpso once") & (p8["metric"] == "frac_oracle") & (p8["b"] != "pso")]
         rows.append(("Re-clustering every k iterations vs once (paper), deployed / oracle",
-                     "; ".join(f"{r['b'].replace('cpso every ', 'k=')}: {_diff(r)[0]}" for _, r in d.iterrows()), "08"))
-    s9, p9 = _csv("09_summary.csv"), _csv("09_paired.csv")
+                     "; ".join(f"{r['b'].replace('cpso every ', 'k=')}: {_diff(r)[0]}" for _, r in d.iterrows()), "09"))
+    s9, p9 = _csv("10_summary.csv"), _csv("10_paired.csv")
     if s9 is not None and p9 is not None:
         d = p9[p9["a"] == "pso"]
         rows.append(("How much does sensing buy? (each CPSO variant − PSO, deployed / oracle)",
-                     "; ".join(f"{r['b']}: {_diff(r)[0]}" for _, r in d.iterrows()), "09"))
-        gq = _csv("09_grouping_quality.csv")
+                     "; ".join(f"{r['b']}: {_diff(r)[0]}" for _, r in d.iterrows()), "10"))
+        gq = _csv("10_grouping_quality.csv")
         if gq is not None:
             parts = []
             for sensing, g in gq.groupby("sensing", sort=False):
@@ -202,16 +202,16 @@ def findings_rows():
                 parts.append(f"{sensing}: {g['within'].mean():.2f} vs {g['overall'].mean():.2f} "
                              f"(+{d.mean():.2f} [{d.mean() - half:+.2f}, {d.mean() + half:+.2f}])")
             rows.append(("How alike are robots CPSO groups together? (mean landscape correlation in groups vs "
-                         "whole swarm, iteration 0)", "; ".join(parts), "09"))
-    s10 = _csv("10_summary.csv")
+                         "whole swarm, iteration 0)", "; ".join(parts), "10"))
+    s10 = _csv("11_summary.csv")
     if s10 is not None:
         parts = []
         for alg, g in s10.groupby("algorithm", sort=False):
             g = g.sort_values("noise_mm_s")
             parts.append(f"{alg} {_band(g.iloc[0], 'frac_oracle')} → {_band(g.iloc[-1], 'frac_oracle')}")
         hi = s10["noise_mm_s"].max()
-        rows.append((f"Observation noise 0 → {hi:g} mm/s (final deployed / oracle)", "; ".join(parts), "10"))
-    g11 = _csv("11_best_vs_paper.csv")
+        rows.append((f"Observation noise 0 → {hi:g} mm/s (final deployed / oracle)", "; ".join(parts), "11"))
+    g11 = _csv("12_best_vs_paper.csv")
     if g11 is not None:
         parts = []
         for _, r in g11[g11["stage"] == "confirm"].iterrows():
@@ -221,7 +221,7 @@ def findings_rows():
             else:
                 parts.append(f"{r['algorithm']}: best `{r['best']}` − Table I = {_diff(r)[0]} on fresh swarms")
         rows.append(("Are the paper's (untuned) weights good? (best grid setting, confirmed on fresh swarms)",
-                     "; ".join(parts), "11"))
+                     "; ".join(parts), "12"))
     return rows
 
 
@@ -229,7 +229,7 @@ def render_findings() -> str:
     lines = [F_START, "", "| Question | Finding (95 % CI) | Notebook |", "|---|---|---|"]
     for q, f, nb in findings_rows():
         lines.append(f"| {q} | {f} | {nb} |")
-    lines += ["", "_Generated by `tools/results_tables.py` from `data/results/06_*.csv` ... `11_*.csv`._", "", F_END]
+    lines += ["", "_Generated by `tools/results_tables.py` from `data/results/07_*.csv` ... `12_*.csv`._", "", F_END]
     return "\n".join(lines)
 
 

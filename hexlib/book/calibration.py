@@ -1,0 +1,129 @@
+"""Figures and tables of the calibration notebook (notebook layer: only notebooks import this)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..calibration import KNOBS, level_at, t_interval
+
+
+def protocol_tables(protocol: dict) -> dict:
+    """The pre-registered protocol as three tables: knobs, targets, held-out rules."""
+    knobs = pd.DataFrame([{"knob": k, "range": v["range"], "prior_centre": v["prior_centre"],
+                           "prior_sd": v["prior_sd"], "why": v["physical_reason"]}
+                          for k, v in protocol["knobs"].items()])
+    targets = pd.DataFrame([{"target": k, "n_robots": v["n_robots"], "paper_mm_s": v["paper_value_mm_s"],
+                             "tolerance": f"+-{100 * v['tolerance_rel']:.0f} %", "source": v["source"]}
+                            for k, v in protocol["targets"].items()])
+    held = pd.DataFrame([{"check": k, "paper": v["paper"], "rule": v["rule"]} for k, v in protocol["held_out"].items()])
+    return {"knobs": knobs, "targets": targets, "held_out": held}
+
+
+def plot_screen(points: pd.DataFrame, protocol: dict, chosen: dict, axes=None):
+    """Target levels over every screened setting: one panel per target, x = V0, a line per sigma."""
+    import matplotlib.pyplot as plt
+
+    names = list(protocol["targets"])
+    if axes is None:
+        _, axes = plt.subplots(1, len(names), figsize=(6 * len(names), 4), sharey=True)
+    sigmas = sorted(points["root_height_sigma_m"].unique())
+    cmap = plt.get_cmap("viridis")
+    for ax, name in zip(np.atleast_1d(axes), names):
+        t = protocol["targets"][name]
+        lo, hi = t["paper_value_mm_s"] * (1 - t["tolerance_rel"]), t["paper_value_mm_s"] * (1 + t["tolerance_rel"])
+        ax.axhspan(lo, hi, color="0.85", label=f"target {t['paper_value_mm_s']} mm/s +-{100 * t['tolerance_rel']:.0f} %")
+        for j, s in enumerate(sigmas):
+            sub = points[points["root_height_sigma_m"] == s].sort_values("drive_voltage_v")
+            ax.plot(sub["drive_voltage_v"], sub[f"m_{name}"], "o-", ms=4, color=cmap(j / max(1, len(sigmas) - 1)),
+                    label=f"root-height sigma {s * 1e3:.2f} mm")
+        ax.plot([chosen["drive_voltage_v"]], [points.iloc[0][f"m_{name}"]], "*", ms=16, color="C3", label="chosen (MAP)")
+        ax.set_xlabel("drive amplitude V0 (V)")
+        ax.set_title(f"{t['n_robots']} robots: PSO swarm mean at iteration 10 (screen seeds)", fontsize="medium")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].set_ylabel("mean current speed (mm/s)")
+    np.atleast_1d(axes)[0].legend(fontsize="small", loc="upper left")
+    return axes
+
+
+def confirm_curves(confirm: pd.DataFrame) -> pd.DataFrame:
+    """Per swarm size and iteration: mean over seeds of the swarm-mean speed with its 95 % t interval."""
+    rows = []
+    for (n, it), g in confirm.groupby(["n_robots", "iteration"]):
+        m, lo, hi = t_interval(g["mean_speed_mm_s"])
+        rows.append({"n_robots": n, "iteration": it, "mean_mm_s": m, "ci_lo": lo, "ci_hi": hi, "seeds": len(g)})
+    return pd.DataFrame(rows)
+
+
+def plot_confirm(confirm: pd.DataFrame, targets: pd.DataFrame, ax=None):
+    """Mean PSO curves of the fresh confirmation swarms with 95 % bands; the target band at iteration 10."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 4))
+    cur = confirm_curves(confirm)
+    for j, (n, g) in enumerate(cur.groupby("n_robots")):
+        ax.plot(g["iteration"], g["mean_mm_s"], "-", color=f"C{j}", label=f"{n} robots, mean of {g['seeds'].iloc[0]} swarms")
+        ax.fill_between(g["iteration"], g["ci_lo"], g["ci_hi"], color=f"C{j}", alpha=0.25, lw=0)
+    lo, hi = targets["band_lo"].iloc[0], targets["band_hi"].iloc[0]
+    ax.errorbar([10], [(lo + hi) / 2], yerr=[[(hi - lo) / 2]], fmt="none", ecolor="k", capsize=6, lw=2,
+                label="paper 3.55 mm/s +-10 % (target, iteration 10)")
+    ax.set_xlabel("iteration (0 = uniform random start)")
+    ax.set_ylabel("swarm-mean current speed (mm/s)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small", loc="lower right")
+    return ax
+
+
+def heldout_curves(heldout: pd.DataFrame) -> pd.DataFrame:
+    it = heldout[heldout["kind"] == "iteration"]
+    rows = []
+    for (a, k), g in it.groupby(["algorithm", "iteration"]):
+        m, lo, hi = t_interval(g["mean_speed_mm_s"])
+        rows.append({"algorithm": a, "iteration": k, "mean_mm_s": m, "ci_lo": lo, "ci_hi": hi, "seeds": len(g)})
+    return pd.DataFrame(rows)
+
+
+def plot_heldout(heldout: pd.DataFrame, axes=None):
+    """(a) PSO vs CPSO, 200 robots, mean of the swarms with 95 % bands; (b) SA accepted proposals per robot."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(13, 4))
+    cur = heldout_curves(heldout)
+    for a, style, col in (("pso", "--", "C0"), ("cpso", "-", "k")):
+        g = cur[cur["algorithm"] == a]
+        axes[0].plot(g["iteration"], g["mean_mm_s"], style, color=col,
+                     label=f"{a.upper()} (mean of {g['seeds'].iloc[0]} swarms of 200, 95 % band)")
+        axes[0].fill_between(g["iteration"], g["ci_lo"], g["ci_hi"], color=col, alpha=0.2, lw=0)
+    axes[0].set_xlabel("iteration")
+    axes[0].set_ylabel("swarm-mean current speed (mm/s)")
+    axes[0].set_title("(a) Fig. 10 setting on the calibrated model", fontsize="medium")
+    axes[0].legend(fontsize="small", loc="lower right")
+    axes[0].grid(alpha=0.3)
+    rob = heldout[(heldout["kind"] == "robot") & (heldout["algorithm"] == "sa")]
+    axes[1].hist(rob["accepted"], bins=np.arange(-0.5, 100, 4), color="0.45")
+    axes[1].axvspan(10, 30, color="C2", alpha=0.15, label="pre-registered band 10-30 (paper: ~20)")
+    axes[1].axvline(rob["accepted"].median(), color="k", label=f"median {rob['accepted'].median():.0f}")
+    axes[1].set_xlabel("accepted SA proposals of 99 (per robot)")
+    axes[1].set_ylabel("robots")
+    axes[1].set_title(f"(b) SA acceptance over all {len(rob)} robots", fontsize="medium")
+    axes[1].legend(fontsize="small")
+    return axes
+
+
+def knob_table(points: pd.DataFrame) -> pd.DataFrame:
+    """Every setting tried, readable units."""
+    t = points.copy()
+    t["root_height_sigma_mm"] = t.pop("root_height_sigma_m") * 1e3
+    cols = ["drive_voltage_v", "root_height_sigma_mm"] + [c for c in t if c.startswith(("m_", "n_"))] + ["loss"]
+    return t[cols]
+
+
+def screen_levels(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per setting and swarm: the iteration-10 level (the seed-level numbers behind each point)."""
+    return level_at(runs, 10)
+
+
+__all__ = ["protocol_tables", "plot_screen", "confirm_curves", "plot_confirm", "heldout_curves", "plot_heldout",
+           "knob_table", "screen_levels", "KNOBS"]

@@ -1,0 +1,94 @@
+"""hexlib.calibration: the pre-registered protocol is executed as written, and its tables are guarded."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import hexlib.calibration as cal
+from hexlib.sweep import DEFAULT_BASE_SEED, cell_rng
+
+
+def test_protocol_is_complete_and_consistent():
+    p = cal.load_protocol()
+    assert set(p["knobs"]) == set(cal.KNOBS)
+    for k in p["knobs"].values():
+        lo, hi = k["range"]
+        assert lo <= k["prior_centre"] <= hi and k["prior_sd"] > 0
+    assert {t["n_robots"] for t in p["targets"].values()} == {50, 200}
+    assert len(p["held_out"]) >= 8
+    for h in p["held_out"].values():
+        assert h["rule"] and h["paper"] and h["metric"]
+    assert len(cal.screen_configs(p, 1)) == 5 * 4 * 2
+
+
+def test_knob_ranges_are_enforced():
+    with pytest.raises(ValueError, match=r"drive_voltage_v=250.0 is outside the pre-registered range \[60.0, 200.0\]"):
+        cal.check_knobs(250.0, 0.0)
+    with pytest.raises(ValueError, match="root_height_sigma_m='x' is not a number"):
+        cal.check_knobs(100.0, "x")
+    assert cal.check_knobs(100, 0.0001) == (100.0, 0.0001)
+
+
+def test_refine_line_is_clipped_to_the_range():
+    p = cal.load_protocol()
+    cfg = cal.screen_configs(p, 2, around={"drive_voltage_v": 190.0, "root_height_sigma_m": 5e-5})
+    v = sorted({c["drive_voltage_v"] for c in cfg})
+    assert v[0] == 170.0 and v[-1] == 200.0 and np.allclose(np.diff(v), 5.0)
+
+
+def test_map_loss_follows_the_registered_formula():
+    p = cal.load_protocol()
+    pts = pd.DataFrame({"drive_voltage_v": [100.0, 130.0], "root_height_sigma_m": [5e-5, 0.0],
+                        "m_pso_200_iter10": [3.55, np.nan], "m_pso_50_iter10": [3.905, 3.0]})
+    out = cal.map_loss(pts, p)
+    assert out["loss"].iloc[0] == pytest.approx(1.0)          # one tolerance off on one target, priors at centre
+    assert np.isinf(out["loss"].iloc[1])                       # a diverged / missing level is never chosen
+
+
+def test_variance_override_touches_only_the_root_height():
+    from hexlib.params import variance_spec
+
+    spec = cal.variance_with(1e-5)
+    base = variance_spec()
+    assert spec["per_leg"]["root_height_offset_m"]["sigma"] == 1e-5
+    assert base["per_leg"]["root_height_offset_m"]["sigma"] == 0.2e-3  # the file's value is not mutated
+    spec["per_leg"]["root_height_offset_m"]["sigma"] = base["per_leg"]["root_height_offset_m"]["sigma"]
+    assert spec == base
+
+
+def test_level_cell_is_seeded_and_rechecks(tmp_path):
+    cfg = dict(drive_voltage_v=120.0, root_height_sigma_m=5e-5, n_robots=3, n_iterations=3)
+    a = cal.pso_level_cell(cfg, cell_rng(DEFAULT_BASE_SEED, 1))
+    b = cal.pso_level_cell(cfg, cell_rng(DEFAULT_BASE_SEED, 1))
+    pd.testing.assert_frame_equal(a, b)
+    assert list(a["iteration"]) == [0, 1, 2] and np.all(np.isfinite(a["mean_speed_mm_s"]))
+    stored = a.assign(seed=1, **cfg)
+    stored.to_csv(tmp_path / "r.csv", index=False)
+    assert cal.recheck_run(pd.read_csv(tmp_path / "r.csv"), seed=1, **cfg)
+    tampered = pd.read_csv(tmp_path / "r.csv")
+    tampered.loc[1, "mean_speed_mm_s"] *= 1.0000001
+    with pytest.raises(AssertionError):
+        cal.recheck_run(tampered, seed=1, **cfg)
+
+
+def test_stale_or_missing_tables_are_refused(tmp_path):
+    with pytest.raises(FileNotFoundError, match="make calibration"):
+        cal.load_tables(tmp_path)
+    (tmp_path / "inputs_digest.txt").write_text("0" * 64 + "\n")
+    with pytest.raises(cal.StaleCalibrationError, match="make calibration"):
+        cal.load_tables(tmp_path)
+    (tmp_path / "inputs_digest.txt").write_text(cal.protocol_digest() + "\n")
+    with pytest.raises(FileNotFoundError, match=r"stage1_runs.csv is missing: run `python -m hexlib.calibration run screen`"):
+        cal.load_tables(tmp_path)
+
+
+def test_committed_tables_are_current():
+    """The committed tables belong to the current model and protocol (else: make calibration)."""
+    t = cal.load_tables()
+    assert set(t["targets"]["verdict"]) <= {"met", "not met"}
+    assert len(t["heldout"]) == len(cal.load_protocol()["held_out"])
+    chosen = t["chosen_point"]
+    assert cal.check_knobs(chosen["drive_voltage_v"], chosen["root_height_sigma_m"])
+    assert json.dumps(chosen)
