@@ -30,7 +30,7 @@ export JUPYTER_PREFER_ENV_PATH := 1
 #    explicitly so an MPLBACKEND inherited from the caller's shell cannot leak
 #    into the kernels.
 TEST_ENV   := MPLBACKEND=Agg
-KERNEL_ENV := MPLBACKEND=module://matplotlib_inline.backend_inline
+KERNEL_ENV := MPLBACKEND=module://matplotlib_inline.backend_inline HEXLIB_PROGRESS=0
 
 PAPERMILL_OPTS ?=
 PYTEST_OPTS ?=

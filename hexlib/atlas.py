@@ -323,6 +323,17 @@ class Atlas:
         mu = self.hidden[:, names.index("mu_static")]
         return np.tan(np.abs(self.hidden[:, names.index("slope_rad")])) >= mu
 
+    def best_shared(self, robots=None) -> tuple[float, float, float]:
+        """The single grid setting that is best for the robots on average: (mean speed, f, D).
+
+        The ceiling of any method that drives every robot alike (what a swarm converging on one
+        setting can reach), to set beside the mean of the robots' own oracles.
+        """
+        idx = self._idx(robots)
+        mean = self.speed_mm_s[idx].mean(axis=0)
+        fi, di = np.unravel_index(int(np.argmax(mean)), mean.shape)
+        return float(mean[fi, di]), float(self.frequency_hz[fi]), float(self.duty_cycle[di])
+
     def oracle_params(self, robots=None) -> np.ndarray:
         """(n, 2) frequency_hz, duty_cycle of each robot's best node."""
         idx = self._idx(robots)

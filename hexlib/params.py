@@ -243,12 +243,30 @@ class Robot:
 
 @lru_cache(maxsize=None)
 def _load(path: Path) -> dict:
-    with open(path, "rb") as fh:
-        return tomllib.load(fh)
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"parameter file {path} not found: it ships with the repository; restore it "
+                                f"with `git checkout -- {Path(path).parent.name}/{Path(path).name}`") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"parameter file {path} is not valid TOML: {e}") from None
 
 
-def _values(section: dict) -> dict:
-    return {k: v["value"] for k, v in section.items()}
+def _section(d: dict, name: str, path: Path) -> dict:
+    if name not in d or not isinstance(d[name], dict):
+        raise ValueError(f"parameter file {path} has no [{name}] section (sections found: {sorted(d)})")
+    return d[name]
+
+
+def _values(section: dict, name: str = "?", path: Path | str = "?") -> dict:
+    out = {}
+    for k, v in section.items():
+        if not isinstance(v, dict) or "value" not in v:
+            raise ValueError(f"parameter file {path}: [{name}] {k} has no 'value' "
+                             f"(expected {k} = {{ value = ..., source = \"...\" }})")
+        out[k] = v["value"]
+    return out
 
 
 def provenance(path: Path = NOMINAL_FILE) -> "list[dict]":
@@ -262,21 +280,24 @@ def provenance(path: Path = NOMINAL_FILE) -> "list[dict]":
 
 def nominal_robot() -> Robot:
     """The nominal robot of ``data/nominal_robot.toml`` (identical legs, nominal terrain)."""
-    d = _load(NOMINAL_FILE)
-    leg = _values(d["leg"])
-    leg["alpha_rad"] = math.radians(leg.pop("alpha_deg"))
-    leg["beta_rad"] = math.radians(leg.pop("beta_deg"))
-    ter = _values(d["terrain"])
-    ter["slope_rad"] = math.radians(ter.pop("slope_deg"))
-    return Robot(
-        piezo=PiezoStrip(**_values(d["piezo"])),
-        leg=LegDesign(**leg),
-        body=BodyDesign(**_values(d["body"])),
-        terrain=Terrain(**ter),
-        drive=Drive(**_values(d["drive"])),
-        gravity_m_s2=d["constants"]["gravity_m_s2"]["value"],
-        label="nominal",
-    )
+    path = NOMINAL_FILE
+    d = _load(path)
+    sec = {name: _values(_section(d, name, path), name, path)
+           for name in ("piezo", "leg", "body", "terrain", "drive", "constants")}
+    leg, ter = dict(sec["leg"]), dict(sec["terrain"])
+    try:
+        leg["alpha_rad"] = math.radians(leg.pop("alpha_deg"))
+        leg["beta_rad"] = math.radians(leg.pop("beta_deg"))
+        ter["slope_rad"] = math.radians(ter.pop("slope_deg"))
+        gravity = sec["constants"]["gravity_m_s2"]
+    except KeyError as e:
+        raise ValueError(f"parameter file {path} lacks the key {e.args[0]!r}") from None
+    try:
+        return Robot(
+            piezo=PiezoStrip(**sec["piezo"]), leg=LegDesign(**leg), body=BodyDesign(**sec["body"]),
+            terrain=Terrain(**ter), drive=Drive(**sec["drive"]), gravity_m_s2=gravity, label="nominal")
+    except TypeError as e:  # a missing or unknown key of a section
+        raise ValueError(f"parameter file {path}: {e}") from None
 
 
 def variance_spec() -> dict:

@@ -363,3 +363,23 @@ def initial_grouping_quality(config: dict, seed: int, base_seed: int | None = No
     same = labels[iu[0]] == labels[iu[1]]
     return {"within": float(corr[iu][same].mean()) if same.any() else math.nan,
             "overall": float(corr[iu].mean()), "n_groups": int(np.unique(labels).size)}
+
+
+def swarm_overlap(pool: str, n_robots: int, seeds) -> dict:
+    """How much the swarms of a study share robots: for every pair of seeds, the fraction of a swarm's
+    robots that are also in the other swarm (drawn exactly as :func:`study_cell` draws them).
+
+    Returns the mean and the maximum over the pairs, and the value expected for independent draws
+    (``n_robots / valid pool size``).
+    """
+    atlas = load_atlas(pool)
+    sets = []
+    for seed in seeds:
+        from .sweep import DEFAULT_BASE_SEED, cell_rng
+
+        swarm_rng, _, _ = cell_rng(DEFAULT_BASE_SEED, int(seed)).spawn(3)
+        sets.append(set(atlas.draw_swarm(int(n_robots), swarm_rng).tolist()))
+    pairs = [len(a & b) / n_robots for i, a in enumerate(sets) for b in sets[i + 1:]]
+    return {"pool": pool, "pool_valid": int(atlas.valid.sum()), "n_robots": int(n_robots), "swarms": len(sets),
+            "mean_overlap": float(np.mean(pairs)) if pairs else 0.0, "max_overlap": float(np.max(pairs)) if pairs else 0.0,
+            "expected_random": float(n_robots / atlas.valid.sum())}

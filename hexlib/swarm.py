@@ -7,9 +7,11 @@ scales every spread: 0 gives n copies of the base robot, 1 the nominal spread, 2
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
+from ._checks import check_real_number
 from .params import N_LEGS, LegVariation, Robot, model_variant, nominal_robot, variance_spec
 
 
@@ -49,10 +51,10 @@ def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base:
         base, spec = model_variant(variant)
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-    if isinstance(n, bool) or int(n) != n or n < 1:
-        raise ValueError(f"n={n!r} is invalid: need an integer >= 1")
-    if not (np.isfinite(diversity) and 0.0 <= diversity <= 5.0):
-        raise ValueError(f"diversity={diversity!r} is invalid: valid range is [0, 5]")
+    if isinstance(n, bool) or not isinstance(n, (numbers.Integral, numbers.Real)) or not math.isfinite(n) \
+            or int(n) != n or n < 1:
+        raise ValueError(f"n={n!r} is invalid: the number of robots must be an integer >= 1")
+    diversity = check_real_number("diversity", diversity, 0.0, 5.0)
     base = base or nominal_robot()
     if not isinstance(base, Robot):
         raise ValueError(f"base must be a hexlib Robot, got {type(base).__name__}")

@@ -452,7 +452,9 @@ def _compute_missing(cell_fn, todo, base_seed, tables, n_jobs, backend, backend_
     import joblib
 
     by_order = {c.order: c for c in todo}
-    show = progress is True or (progress == "auto" and len(todo) >= AUTO_PROGRESS_CELLS)
+    from .optimize._validation import auto_progress_allowed
+
+    show = progress is True or (progress == "auto" and auto_progress_allowed() and len(todo) >= AUTO_PROGRESS_CELLS)
     bar = None
     if show:
         from tqdm.auto import tqdm

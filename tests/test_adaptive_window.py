@@ -36,7 +36,7 @@ def test_zero_tolerance_never_stops_early_on_a_walking_robot():
 
 @pytest.mark.parametrize("kw, msg", [
     (dict(window_mode="short"), "window_mode='short'"),
-    (dict(min_window_s=1.0), r"min_window_s=1.0 is invalid: valid range is \[0.001, 0.5\]"),
+    (dict(min_window_s=1000.0), r"min_window_s=1000.0 is invalid: valid range is \[0.001, 100\]"),
     (dict(speed_se_mm_s=-1.0), "speed_se_mm_s=-1.0"),
     (dict(speed_se_rel="0.1"), "speed_se_rel='0.1'"),
 ])

@@ -230,23 +230,26 @@ def test_no_nan_for_random_swarm_and_drives():
 
 @pytest.fixture(scope="module")
 def stiff(robot):
-    """Valid robot on glass-hard ground (k_n = 1e6 N/m) + the coarsest allowed time step: unstable."""
-    t = dataclasses.replace(robot.terrain, normal_stiffness_n_m=1e6, tangential_stiffness_n_m=1e6)
-    return robot.replace(terrain=t, label="glass-walker")
+    """Valid robot driven at 600 V with 1/20 of the leg damping: at the leg's vertical resonance the
+    foot deflection leaves the linear beam model (> 5 mm), which the integrator reports as divergence."""
+    from hexlib.params import Drive, LegVariation
+
+    return robot.replace(drive=Drive(voltage_v=600.0), variation=LegVariation(damping_scale=(0.05,) * 6),
+                         label="glass-walker")
 
 
 def test_divergence_raises_with_robot_and_frequency(robot, stiff):
     with pytest.raises(hexlib.SimulationDiverged) as exc:
-        hexlib.walking_speed([robot, stiff, robot], [300.0, 312.5, 300.0], 0.5, dt_s=1e-4, **SHORT)
+        hexlib.walking_speed([robot, stiff, robot], [300.0, 250.0, 300.0], 0.5, **SHORT)
     msg = str(exc.value)
     assert "robot 1" in msg and "'glass-walker'" in msg
-    assert "frequency_hz=312.5" in msg and "duty_cycle=0.5" in msg
+    assert "frequency_hz=250" in msg and "duty_cycle=0.5" in msg
     assert "1 robot(s) affected: [1]" in msg
-    with pytest.raises(hexlib.SimulationDiverged, match=r"simulate.*glass-walker.*frequency_hz=312.5"):
-        hexlib.simulate(stiff, 312.5, 0.5, dt_s=1e-4, **SHORT)
-    # the same robot is fine with the automatic time step
-    v = hexlib.walking_speed(stiff, 312.5, 0.5, **SHORT)
-    assert np.isfinite(v[0])
+    with pytest.raises(hexlib.SimulationDiverged, match=r"simulate.*glass-walker.*frequency_hz=250"):
+        hexlib.simulate(stiff, 250.0, 0.5, **SHORT)
+    # the other robots of the batch are unaffected
+    v = hexlib.walking_speed([robot, robot], [300.0, 300.0], 0.5, **SHORT)
+    assert np.all(np.isfinite(v))
     assert issubclass(hexlib.SimulationDiverged, RuntimeError)
 
 

@@ -42,23 +42,43 @@ def _fmt(x, nd=2, pct=False):
     return f"{x:.{nd}f}{' %' if pct else ''}"
 
 
+def calibration_rows():
+    """Targets (used to calibrate: not evidence) and held-out checks (pre-registered rules), notebook 03."""
+    rows = []
+    t = _csv("03_targets.csv")
+    if t is not None:
+        for _, r in t.iterrows():
+            rows.append((f"PSO swarm mean at iteration 10 ≈ 3.55 mm/s, {r['n_robots']} robots", "3.55",
+                         f"{r['mean_mm_s']:.2f} [{r['ci_lo']:.2f}, {r['ci_hi']:.2f}] ({r['seeds']} fresh swarms)",
+                         f"target {r['verdict']}",
+                         "**calibration target** (notebook 03): the model was tuned to it, so it is not evidence"))
+    h = _csv("03_heldout.csv")
+    if h is not None:
+        for _, r in h.iterrows():
+            rows.append((r["paper"], "see claim", r["ours"], r["verdict"],
+                         f"**held out**, pre-registered rule: {r['rule']}"))
+    return rows
+
+
 def claims_rows():
     s4 = _summary("05_summary.csv")
     s5 = _summary("06_summary.csv")
     rows = []
     it = _get(s4, "pso_iterations_to_steady_robot")
     med = _get(s4, "swarm_pso_iterations_to_steady_median")
+    post = "one seed; rule written after the numbers were known (the held-out row above is the pre-registered test)"
     rows.append(("PSO settles in ~6 iterations for a robot in a swarm of 50", "6",
                  f"{_fmt(it, 0)} (followed robot); {_fmt(med, 0)} (median over the 50)",
                  "—" if math.isnan(it) else ("holds" if it <= 10 else "does not hold"),
-                 "holds if <= 10 iterations (5 % band, notebook 05)"))
+                 "holds if <= 10 iterations (5 % band, notebook 05); " + post))
     acc = _get(s4, "sa_accepted_steps")
     rows.append(("SA accepts ~20 of its 100 small steps", "20", _fmt(acc, 0),
-                 "—" if math.isnan(acc) else ("holds" if 10 <= acc <= 30 else "does not hold"), "holds if 10-30"))
+                 "—" if math.isnan(acc) else ("holds" if 10 <= acc <= 30 else "does not hold"),
+                 "holds if 10-30, followed robot; " + post))
     ratio = _get(s4, "pso_vs_sa_ratio")
     rows.append(("Swarm (PSO) result is lower than single-robot SA (up to ~30 %): same robot", "0.70",
                  _fmt(ratio), "—" if math.isnan(ratio) else ("holds" if ratio < 1.0 else "does not hold"),
-                 "PSO final / SA final for the followed robot; holds if < 1"))
+                 "PSO final / SA final for the followed robot; holds if < 1; " + post))
     sratio = _get(s4, "swarm_pso_vs_sa_mean_ratio")
     frac = _get(s4, "swarm_frac_robots_lower_with_pso")
     pr = RES / "05_per_robot.csv"
@@ -67,26 +87,31 @@ def claims_rows():
                  f"{_fmt(sratio)} ratio of means, {_fmt(med_ratio)} median per robot "
                  f"({_fmt(100 * frac, 0)} % of robots lower with PSO)",
                  "—" if math.isnan(sratio) else ("holds" if sratio < 1.0 else "does not hold"),
-                 "mean PSO personal best / mean SA final"))
+                 "mean PSO personal best / mean SA final; " + post))
     p = _get(s5, "pso_final_mean_mm_s")
-    rows.append(("PSO swarm mean (200 robots) ≈ 3.55 mm/s", "3.55", _fmt(p),
-                 "—" if math.isnan(p) else ("same order" if 0.5 * 3.55 <= p <= 2 * 3.55 else "differs"),
-                 "absolute speeds depend on the model's ASSUMPTION parameters"))
+    ce = _csv("07_ceilings.csv")
+    ceil = ""
+    if ce is not None and "d1.0" in set(ce["pool"]):
+        r = ce.set_index("pool").loc["d1.0"]
+        ceil = (f"; the model's ceilings: mean of each robot's own best {r['oracle_mean_mm_s']:.2f} mm/s, "
+                f"best single shared setting {r['best_shared_mm_s']:.2f} mm/s (pool d1.0, notebook 07)")
+    rows.append(("PSO swarm mean (200 robots) ≈ 3.55 mm/s, end of the Fig. 10 run", "3.55", _fmt(p), "—",
+                 "one seed, iteration 49 (the calibration target above is iteration 10)" + ceil))
     c = _get(s5, "cpso_final_mean_mm_s")
-    rows.append(("CPSO swarm mean (200 robots) ≈ 3.7 mm/s", "3.7", _fmt(c),
-                 "—" if math.isnan(c) else ("same order" if 0.5 * 3.7 <= c <= 2 * 3.7 else "differs"), ""))
+    rows.append(("CPSO swarm mean (200 robots) ≈ 3.7 mm/s", "3.7", _fmt(c), "—", "one seed, iteration 49"))
     imp = _get(s5, "improvement_pct")
     verdict = "—"
     if not math.isnan(imp):
         verdict = "CPSO better" if imp > 0 else "CPSO not better"
     rows.append(("CPSO improves on PSO by 23 % (abstract, Sec. V) / 6 % (conclusion); 3.55 → 3.7 is 4.2 %",
-                 "23 / 6 / 4.2", _fmt(imp, 1, pct=True), verdict, "one seed; over 30 swarms see *Findings beyond the paper*"))
+                 "23 / 6 / 4.2", _fmt(imp, 1, pct=True), verdict,
+                 "one seed; the pre-registered test is the held-out CPSO - PSO row; over 30 swarms see *Findings beyond the paper*"))
     return rows
 
 
 def render() -> str:
     lines = [START, "", "| Claim of the paper | Paper | Ours | Verdict | Rule / note |", "|---|---|---|---|---|"]
-    for claim, paper, ours, verdict, note in claims_rows():
+    for claim, paper, ours, verdict, note in calibration_rows() + claims_rows():
         lines.append(f"| {claim} | {paper} | {ours} | {verdict} | {note} |")
     # wall times are machine facts, not results: `make reproduce` leaves them in build/timings/ and
     # `make bench` in build/bench.csv, so an unchanged tree stays unchanged (git status clean)

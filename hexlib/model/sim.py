@@ -11,13 +11,16 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .._checks import check_in_range, param_array
+from .._checks import check_in_range, check_real_number, param_array
 from ..params import LEG_NAMES, Robot
 from . import fast
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, pack
 from .equations import F_FX, F_FY, F_FZ, F_GAP, F_PX, F_PY, F_PZ, N_FOOT_OUT, N_STATE
 
 DUTY_MIN, DUTY_MAX = 0.0, 1.0
+#: largest accepted time step: the dt study of notebook 00 goes up to 2e-5 s, where speeds already
+#: move by up to ~25 % at sensitive settings; anything coarser is refused
+DT_MAX_ACCURATE_S = 2e-5
 
 
 class SimulationDiverged(RuntimeError):
@@ -45,21 +48,22 @@ class SimSettings:
 
     def __post_init__(self):
         for name, lo, hi in (("settle_s", 0.0, 10.0), ("transient_s", 0.0, 100.0), ("window_s", 1e-4, 100.0)):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and lo <= v <= hi):
-                raise ValueError(f"{name}={v!r} is invalid: valid range is [{lo}, {hi}] s")
-        if self.dt_s is not None and not (np.isfinite(self.dt_s) and 1e-8 <= self.dt_s <= 1e-4):
-            raise ValueError(f"dt_s={self.dt_s!r} is invalid: valid range is [1e-08, 1e-04] s (or None for auto)")
-        if not (np.isfinite(self.steps_per_period) and 5 <= self.steps_per_period <= 1e4):
-            raise ValueError(f"steps_per_period={self.steps_per_period!r}: valid range is [5, 10000]")
-        if not (np.isfinite(self.dt_max_s) and 1e-8 <= self.dt_max_s <= 1e-4):
-            raise ValueError(f"dt_max_s={self.dt_max_s!r}: valid range is [1e-08, 1e-04] s")
+            check_real_number(name, getattr(self, name), lo, hi, "s")
+        # coarser steps bias the speeds (dt 1e-4 s moves the nominal 200 Hz speed from 6.2 to 4.0 mm/s;
+        # notebook 00 shows the dt sensitivity): refuse them instead of returning biased numbers
+        if self.dt_s is not None:
+            check_real_number("dt_s", self.dt_s, 1e-8, DT_MAX_ACCURATE_S, "s (or None for the automatic step; "
+                              f"steps above {DT_MAX_ACCURATE_S:g} s bias the speeds)")
+        check_real_number("steps_per_period", self.steps_per_period, 5, 1e4)
+        check_real_number("dt_max_s", self.dt_max_s, 1e-8, DT_MAX_ACCURATE_S,
+                          f"s (steps above {DT_MAX_ACCURATE_S:g} s bias the speeds)")
         if isinstance(self.n_phase, bool) or int(self.n_phase) != self.n_phase or not 4 <= self.n_phase <= 360:
             raise ValueError(f"n_phase={self.n_phase!r}: must be an integer in [4, 360]")
         object.__setattr__(self, "n_phase", int(self.n_phase))
         if self.window_mode not in ("full", "adaptive"):
             raise ValueError(f"window_mode={self.window_mode!r}: valid values are 'full', 'adaptive'")
-        for name, lo, hi in (("min_window_s", 1e-3, self.window_s), ("speed_se_mm_s", 0.0, 100.0),
+        # min_window_s above window_s simply means "never stop early" (the timeline clips it)
+        for name, lo, hi in (("min_window_s", 1e-3, 100.0), ("speed_se_mm_s", 0.0, 100.0),
                              ("speed_se_rel", 0.0, 1.0)):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and lo <= v <= hi):

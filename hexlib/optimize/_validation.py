@@ -67,6 +67,17 @@ def check_generator(rng, name="rng"):
     return rng
 
 
+def auto_progress_allowed() -> bool:
+    """``progress="auto"`` may show a bar unless ``HEXLIB_PROGRESS=0`` (set by make for notebooks run
+    by papermill and nbval, where a bar would only leave stderr noise in the saved outputs)."""
+    import os
+
+    v = os.environ.get("HEXLIB_PROGRESS", "")
+    if v not in ("", "0", "1"):
+        raise ValueError(f"HEXLIB_PROGRESS={v!r}: valid values are '0' (no automatic progress bars) or '1'")
+    return v != "0"
+
+
 def check_progress(progress):
     if isinstance(progress, (bool, np.bool_)):
         return bool(progress)

@@ -24,7 +24,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from ._validation import check_generator, check_int, check_progress
+from ._validation import auto_progress_allowed, check_generator, check_int, check_progress
 from .objective import SwarmObjective, as_objective
 from .result import HISTORY_COLUMNS, SwarmOptimizationResult
 from .space import SearchSpace
@@ -65,7 +65,7 @@ class _Progress:
         now = time.perf_counter()
         if self.bar is not None:
             self.bar.update(1)
-        elif self.mode == "auto" and 2 <= self.done < self.total:
+        elif self.mode == "auto" and 2 <= self.done < self.total and auto_progress_allowed():
             # predict from the latest iteration: the first one carries one-off costs
             # (lazy imports, JIT compilation) that would make every run look long
             per_it = now - self.t_last
