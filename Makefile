@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv reproduce publish test test-slow golden bench lab clean atlas calibration
+.PHONY: help venv reproduce publish test test-slow golden bench lab clean atlas calibration citation
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -147,7 +147,7 @@ publish: $(EXECUTED) ## Copy executed notebooks from build/notebooks over notebo
 # (HEXLIB_SMOKE=1: small sizes, outputs under build/smoke/); `make test-slow` adds the slow tests
 # (the fresh solve_ivp reference run among them).  Full-size notebooks: `make reproduce`.
 UNIT_MARKS ?= not slow
-test: $(STAMP) ## Unit tests (not slow) + nbval of every notebook at smoke size (HEXLIB_SMOKE=1)
+test: $(STAMP) citation ## Unit tests (not slow) + nbval of every notebook at smoke size (HEXLIB_SMOKE=1)
 	$(WARMUP)
 	rc=0; $(TEST_ENV) $(BIN)/python -m pytest -p no:cacheprovider -m "$(UNIT_MARKS)" $(PYTEST_OPTS) tests || rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "test: no tests collected in tests/"; \
@@ -163,6 +163,17 @@ test: $(STAMP) ## Unit tests (not slow) + nbval of every notebook at smoke size 
 calibration: $(STAMP) ## Run the pre-registered calibration (data/calibration.toml) -> data/calibration/ (~1 h on 2 cores, resumable)
 	for st in screen refine confirm heldout; do $(BIN)/python -m hexlib.calibration run $$st; done
 
+# CITATION.cff is validated with cffconvert, which pins jsonschema < 4 (the notebook stack needs >= 4),
+# so it lives in its own small virtualenv under build/.
+CFF_VENV := build/cffconvert-venv
+$(CFF_VENV)/.installed:
+	$(PYTHON) -m venv $(CFF_VENV)
+	$(CFF_VENV)/bin/python -m pip install -q 'cffconvert==2.0.0'
+	touch $@
+
+citation: $(CFF_VENV)/.installed ## Validate CITATION.cff (cffconvert --validate)
+	$(CFF_VENV)/bin/cffconvert --validate -i CITATION.cff
+
 test-slow: ## make test, slow unit tests included (fresh solve_ivp reference, ~+4 min)
 	$(MAKE) test UNIT_MARKS="slow or not slow"
 
@@ -172,8 +183,15 @@ golden: $(STAMP) ## Recompute the committed reference speeds tests/data/referenc
 bench: $(STAMP) ## Run the benchmarks (benchmarks/bench.py; last line "bench: key=value ...", also build/bench.csv)
 	$(TEST_ENV) $(BIN)/python benchmarks/bench.py
 
-lab: $(STAMP) ## Start JupyterLab on notebooks/
-	$(BIN)/jupyter lab --notebook-dir=notebooks
+# JupyterLab refuses to start as root unless told (containers, Codespaces): pass --allow-root then.
+LAB_PORT ?= 8888
+LAB_IP ?= 127.0.0.1
+LAB_TOKEN ?=
+LAB_ROOT := $(if $(filter 0,$(shell id -u)),--allow-root,)
+lab: $(STAMP) ## Start JupyterLab on notebooks/ (LAB_PORT=8888, LAB_IP=127.0.0.1, LAB_TOKEN=...; --allow-root as root)
+	$(BIN)/jupyter lab --notebook-dir=notebooks --no-browser --ServerApp.port=$(LAB_PORT) \
+	  --ServerApp.port_retries=0 --ServerApp.ip=$(LAB_IP) $(LAB_ROOT) \
+	  $(if $(LAB_TOKEN),--IdentityProvider.token=$(LAB_TOKEN),)
 
 clean: ## Remove build/ (executed notebooks, HTML, stamps; keeps .venv)
 	rm -rf build
