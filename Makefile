@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv reproduce publish test test-slow golden bench lab clean atlas calibration citation
+.PHONY: help venv lint reproduce publish test test-slow golden bench lab clean atlas calibration citation
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -159,6 +159,9 @@ test: $(STAMP) citation ## Unit tests (not slow) + nbval of every notebook at sm
 	  HEXLIB_SMOKE=1 $(KERNEL_ENV) $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env \
 	    --nbval-sanitize-with tools/nbval_sanitize.cfg $(PYTEST_OPTS) $(NOTEBOOKS); \
 	fi
+
+lint: $(STAMP) ## ruff check of the library, tests and tools (config in pyproject.toml)
+	$(BIN)/ruff check hexlib tests tools benchmarks
 
 calibration: $(STAMP) ## Run the pre-registered calibration (data/calibration.toml) -> data/calibration/ (~1 h on 2 cores, resumable)
 	for st in screen refine confirm heldout; do $(BIN)/python -m hexlib.calibration run $$st; done

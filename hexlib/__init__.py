@@ -4,9 +4,9 @@ Layers: :mod:`hexlib.params` (dataclasses, SI units, provenance) -> :mod:`hexlib
 equations of motion, fast and reference integrators) -> :mod:`hexlib.sensing` -> :mod:`hexlib.optimize`.
 """
 
+from .model import SimSettings, SimulationDiverged, SpeedDetails, Trajectory, simulate, walking_speed
 from .params import Robot, nominal_robot
 from .swarm import sample_swarm
-from .model import SimSettings, SimulationDiverged, SpeedDetails, Trajectory, simulate, walking_speed
 
 __version__ = "0.1.0"
 

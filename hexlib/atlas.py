@@ -261,7 +261,7 @@ def build_atlas(pool: str, *, directory=None, cache_dir=None, robots_per_cell: i
     return save_atlas(atlas, atlas_path(pool, directory))
 
 
-def save_atlas(atlas: "Atlas", path) -> Path:
+def save_atlas(atlas: Atlas, path) -> Path:
     """Write an atlas as a compressed ``.npz`` (channels as float32, speeds as float64)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -586,7 +586,7 @@ class AtlasObjective(SwarmObjective):
                 feat = _bilinear(g_f, g_d, self._feature_table, frequency_hz, duty_cycle)
         return speed, feat
 
-    def subset(self, robots) -> "AtlasObjective":
+    def subset(self, robots) -> AtlasObjective:
         idx = np.asarray(robots, dtype=int).ravel()
         return AtlasObjective(self.atlas, self.robots[idx], feature=self.feature, noise_mm_s=self.noise_mm_s)
 

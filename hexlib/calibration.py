@@ -223,8 +223,13 @@ def heldout_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     the slow / fast fractions of the trials; rows of ``kind == "robot"``: per robot, the accepted SA
     proposals (NaN for the other algorithms) and the final current speed.
     """
-    from .optimize import (ClusteredParticleSwarm, IndividualAlgorithm, PopulationAlgorithm, RobotSwarmObjective,
-                           SimulatedAnnealing)
+    from .optimize import (
+        ClusteredParticleSwarm,
+        IndividualAlgorithm,
+        PopulationAlgorithm,
+        RobotSwarmObjective,
+        SimulatedAnnealing,
+    )
 
     alg = config["algorithm"]
     if alg not in HELD_OUT_ALGORITHMS:
@@ -384,10 +389,10 @@ def protocol_digest(protocol_path: Path | str = CALIBRATION_FILE) -> str:
     """sha256 of what the calibration tables depend on: the protocol file, the nominal robot, the
     variance file, MODEL_VERSION and the simulation settings."""
     import hashlib
+    import json
 
     from .model import MODEL_VERSION
     from .model.sim import SimSettings
-    import json
 
     # the two knobs are set explicitly by every calibration run, so their values in the parameter
     # files (today's defaults) are left out: writing the calibrated values there keeps the tables valid

@@ -16,7 +16,7 @@ import math
 import numbers
 import tomllib
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -215,7 +215,7 @@ class Robot:
             _check(f"alpha of leg {LEG_NAMES[i]} (rad)", a, -math.pi / 2, math.pi / 2, lo_open=True, hi_open=True)
             _check(f"beta of leg {LEG_NAMES[i]} (rad)", b, -math.pi / 2, math.pi / 2, lo_open=True, hi_open=True)
 
-    def replace(self, **changes) -> "Robot":
+    def replace(self, **changes) -> Robot:
         """Copy with fields replaced (dataclasses.replace); nested dataclasses are replaced whole."""
         return dataclasses.replace(self, **changes)
 
@@ -241,7 +241,7 @@ class Robot:
         return out
 
 
-@lru_cache(maxsize=None)
+@cache
 def _load(path: Path) -> dict:
     try:
         with open(path, "rb") as fh:
@@ -269,7 +269,7 @@ def _values(section: dict, name: str = "?", path: Path | str = "?") -> dict:
     return out
 
 
-def provenance(path: Path = NOMINAL_FILE) -> "list[dict]":
+def provenance(path: Path = NOMINAL_FILE) -> list[dict]:
     """Every nominal number with its unit-bearing key and source tag, as a list of records."""
     rows = []
     for sec, entries in _load(path).items():
@@ -311,7 +311,7 @@ def model_variants() -> dict:
     return dict(d.get("variants", {}))
 
 
-def model_variant(name: str) -> tuple["Robot", dict]:
+def model_variant(name: str) -> tuple[Robot, dict]:
     """Base robot and sampling distributions of a named variant, for ``sample_swarm(base=, spec=)``.
 
     A variant sets the drive amplitude of every robot and the leg root-height scatter; everything

@@ -53,7 +53,7 @@ class FootPhaseFeature:
         Path(path).write_text(json.dumps(asdict(self), indent=2) + "\n")
 
     @classmethod
-    def from_json(cls, path) -> "FootPhaseFeature":
+    def from_json(cls, path) -> FootPhaseFeature:
         d = json.loads(Path(path).read_text())
         return cls(measure=d["measure"], leg=int(d["leg"]), phase_deg=float(d["phase_deg"]),
                    stat=d.get("stat", "mean"))
@@ -90,7 +90,7 @@ def cycle_variability(details, measure: str = "z") -> np.ndarray:
     return details.phase_std[:, k].mean(axis=(1, 2))
 
 
-def feature_table(details) -> "dict[str, np.ndarray]":
+def feature_table(details) -> dict[str, np.ndarray]:
     """All candidate features: (measure, leg, phase) -> values per robot, for feature scans."""
     out = {}
     for k, meas in enumerate(details.measures):

@@ -34,8 +34,16 @@ import pandas as pd
 from scipy import stats
 
 from .atlas import CHANNEL_NAMES, AtlasObjective, load_atlas
-from .optimize import (ClusteredParticleSwarm, IndividualAlgorithm, ParticleSwarm, PopulationAlgorithm,
-                       RandomSearch, SearchSpace, SimulatedAnnealing, initial_positions)
+from .optimize import (
+    ClusteredParticleSwarm,
+    IndividualAlgorithm,
+    ParticleSwarm,
+    PopulationAlgorithm,
+    RandomSearch,
+    SearchSpace,
+    SimulatedAnnealing,
+    initial_positions,
+)
 from .optimize._validation import check_choice, check_generator, check_int, check_real
 
 __all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "make_optimizer", "final_values",

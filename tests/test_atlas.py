@@ -4,8 +4,16 @@ import numpy as np
 import pytest
 
 import hexlib.atlas as A
-from hexlib.atlas import (ATLAS_DUTIES, ATLAS_FREQS_HZ, CHANNEL_NAMES, POOLS, AtlasObjective, load_atlas,
-                          save_atlas, synthetic_atlas)
+from hexlib.atlas import (
+    ATLAS_DUTIES,
+    ATLAS_FREQS_HZ,
+    CHANNEL_NAMES,
+    POOLS,
+    AtlasObjective,
+    load_atlas,
+    save_atlas,
+    synthetic_atlas,
+)
 
 
 @pytest.fixture

@@ -12,7 +12,6 @@ from scipy.integrate import quad
 import hexlib
 from hexlib.model import assemble, beam
 
-
 # ---- roots of the frequency equation ---------------------------------------------------------------
 
 @pytest.mark.parametrize("mu, expected", [
@@ -186,7 +185,7 @@ def test_first_mode_batch_broadcasts():
 def test_frequency_scaling_with_length_and_stiffness():
     ei, mpl, L = 9.85e-3, 0.017, 0.035
     mu = 0.25
-    f = lambda e, l: beam.modal_data(e, mpl, l, mu * mpl * l, 0.0, 0.8 * l).frequency_hz  # noqa: E731
+    f = lambda e, length: beam.modal_data(e, mpl, length, mu * mpl * length, 0.0, 0.8 * length).frequency_hz  # noqa: E731
     f0 = f(ei, L)
     # at fixed tip-mass ratio: exactly L^-2 and sqrt(EI)
     assert f(ei, 2 * L) == pytest.approx(f0 / 4, rel=1e-10)
@@ -195,7 +194,7 @@ def test_frequency_scaling_with_length_and_stiffness():
     assert f(0.81 * ei, L) == pytest.approx(0.9 * f0, rel=1e-10)
     # with a fixed foot mass, roughly L^-2 (the spec's "f ~ L^-2"): within 10 % over +/-20 % length
     tip = mu * mpl * L
-    g = lambda l: beam.modal_data(ei, mpl, l, tip, 0.0, 0.8 * l).frequency_hz  # noqa: E731
+    g = lambda length: beam.modal_data(ei, mpl, length, tip, 0.0, 0.8 * length).frequency_hz  # noqa: E731
     for s in (0.8, 1.2):
         assert g(s * L) == pytest.approx(f0 * s**-2, rel=0.1)
 

@@ -56,8 +56,9 @@ def _write(tmp_path, text):
 def test_parameter_file_errors_name_file_section_and_key(tmp_path, monkeypatch):
     good = params.NOMINAL_FILE.read_text()
     cases = [
-        (good.replace('damping_ratio = { value = 0.03,', 'damping_ratio = {'), r"nominal_robot\.toml.*\[leg\] damping_ratio has no 'value'"),
-        ("\n".join(l for l in good.splitlines() if not l.startswith("[terrain]")) + "\n", r"nominal_robot\.toml"),
+        (good.replace('damping_ratio = { value = 0.03,', 'damping_ratio = {'),
+         r"nominal_robot\.toml.*\[leg\] damping_ratio has no 'value'"),
+        ("\n".join(line for line in good.splitlines() if not line.startswith("[terrain]")) + "\n", r"nominal_robot\.toml"),
         (good.replace("[leg]", "[leg"), r"nominal_robot\.toml is not valid TOML"),
         (good.replace("[terrain]", "[terrain_x]"), r"nominal_robot\.toml has no \[terrain\] section"),
     ]

@@ -1,7 +1,6 @@
 """Helpers of hexlib.experiments used by notebooks 04-06, on cheap synthetic swarms."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from hexlib import experiments as ex

@@ -49,7 +49,7 @@ def test_cpso_beats_pso_on_two_family_swarm():
         assert c > p, (seed, p, c)
         # PSO drags the whole swarm to one family's optimum; the other family pays.
         # With groups, the worse-off family does much better.
-        def worst_family(res):
+        def worst_family(res, swarm=swarm):
             h = res.history[res.history.iteration >= 25]
             fam = swarm.families_[h["robot"].to_numpy()]
             return min(h["speed_mm_s"][fam == f].mean() for f in (0, 1))
@@ -124,7 +124,7 @@ def test_update_equation_matches_eq7_by_hand():
     g = u0[np.argmax(v0)]
     leader = np.array([np.flatnonzero(labels == labels[i])[np.argmax(v0[labels == labels[i]])] for i in range(6)])
     rng = np.random.default_rng(9)
-    r1, r2, r3 = rng.random((6, 2)), rng.random((6, 2)), rng.random((6, 2))
+    r1, _r2, r3 = rng.random((6, 2)), rng.random((6, 2)), rng.random((6, 2))
     u1 = u0 + 0.4 * r1 * (g - u0) + 0.8 * r3 * (u0[leader] - u0)
     u1, _ = space.enforce_unit(u1)
     h1 = res.history[res.history.iteration == 1].sort_values("robot")

@@ -10,8 +10,13 @@ import pytest
 
 import hexlib
 from hexlib import params
-from hexlib.params import (BodyDesign, Drive, LegDesign, LegVariation, PiezoStrip, Robot, Terrain,
-                           nominal_robot, provenance)
+from hexlib.params import (
+    Drive,
+    LegVariation,
+    Robot,
+    nominal_robot,
+    provenance,
+)
 
 TAG = re.compile(r"^\s*(\[(R|P|I)\]|ASSUMPTION\b|standard\b)")
 

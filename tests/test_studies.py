@@ -6,9 +6,16 @@ import pytest
 
 import hexlib.atlas as A
 from hexlib.optimize import RandomSearch, SearchSpace
-from hexlib.studies import (SENSING, confidence_band, final_values, initial_grouping_quality, paired_comparison,
-                            study_cell,
-                            study_config, summarise_final)
+from hexlib.studies import (
+    SENSING,
+    confidence_band,
+    final_values,
+    initial_grouping_quality,
+    paired_comparison,
+    study_cell,
+    study_config,
+    summarise_final,
+)
 from hexlib.sweep import run_sweep
 
 

@@ -30,7 +30,7 @@ def main() -> int:
         print(f"check_kernel: no kernelspec named {KERNEL!r}", file=sys.stderr)
         return 1
     argv0 = spec.argv[0] if spec.argv else ""
-    bare = {"python", f"python{sys.version_info[0]}", "python%d.%d" % sys.version_info[:2]}
+    bare = {"python", f"python{sys.version_info[0]}", f"python{sys.version_info[0]}.{sys.version_info[1]}"}
     if argv0 in bare:
         resolved = sys.executable  # what jupyter_client substitutes
     else:

@@ -17,7 +17,7 @@ import html
 import json
 import re
 import sys
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 HEADING = re.compile(r"^\s{0,3}#{1,6}\s+(.+?)\s*#*\s*$")
@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
             f" <small>({html.escape(page.stem)})</small></li>"
         )
     body = "\n".join(items) if items else "    <li><em>no notebooks executed yet</em></li>"
-    stamp = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
 
     out.write_text(
         f"""<!DOCTYPE html>

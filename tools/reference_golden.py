@@ -27,8 +27,7 @@ POINTS = [(100, 0.5), (200, 0.5), (250, 0.5), (300, 0.5), (350, 0.3), (400, 0.7)
 
 def inputs_digest() -> str:
     import hexlib
-    from hexlib.model import MODEL_VERSION
-    from hexlib.model import reference
+    from hexlib.model import MODEL_VERSION, reference
 
     blob = json.dumps({"robot": repr(hexlib.nominal_robot()), "model_version": MODEL_VERSION,
                        "timeline": SHORT, "points": POINTS,

@@ -84,23 +84,37 @@ def heldout_curves(heldout: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def plot_fig10(heldout: pd.DataFrame, ax=None, title="Fig. 10 setting on the calibrated model"):
+    """PSO (dashed) vs CPSO (solid), 200 simulated robots, mean over the swarms with 95 % t bands."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 4))
+    cur = heldout_curves(heldout)
+    for a, style, col in (("pso", "--", "C0"), ("cpso", "-", "k")):
+        g = cur[cur["algorithm"] == a]
+        ax.plot(g["iteration"], g["mean_mm_s"], style, color=col,
+                label=f"{a.upper()} (mean of {g['seeds'].iloc[0]} swarms of 200, 95 % band)")
+        ax.fill_between(g["iteration"], g["ci_lo"], g["ci_hi"], color=col, alpha=0.2, lw=0)
+    ax.axhline(3.55, color="C0", lw=0.8, alpha=0.6)
+    ax.axhline(3.7, color="k", lw=0.8, alpha=0.6)
+    ax.text(ax.get_xlim()[1], 3.55, " paper PSO 3.55", va="top", ha="right", fontsize="x-small", color="C0")
+    ax.text(ax.get_xlim()[1], 3.7, " paper CPSO 3.7", va="bottom", ha="right", fontsize="x-small")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("swarm-mean current speed (mm/s)")
+    ax.set_title(title, fontsize="medium")
+    ax.legend(fontsize="small", loc="lower right")
+    ax.grid(alpha=0.3)
+    return ax
+
+
 def plot_heldout(heldout: pd.DataFrame, axes=None):
     """(a) PSO vs CPSO, 200 robots, mean of the swarms with 95 % bands; (b) SA accepted proposals per robot."""
     import matplotlib.pyplot as plt
 
     if axes is None:
         _, axes = plt.subplots(1, 2, figsize=(13, 4))
-    cur = heldout_curves(heldout)
-    for a, style, col in (("pso", "--", "C0"), ("cpso", "-", "k")):
-        g = cur[cur["algorithm"] == a]
-        axes[0].plot(g["iteration"], g["mean_mm_s"], style, color=col,
-                     label=f"{a.upper()} (mean of {g['seeds'].iloc[0]} swarms of 200, 95 % band)")
-        axes[0].fill_between(g["iteration"], g["ci_lo"], g["ci_hi"], color=col, alpha=0.2, lw=0)
-    axes[0].set_xlabel("iteration")
-    axes[0].set_ylabel("swarm-mean current speed (mm/s)")
-    axes[0].set_title("(a) Fig. 10 setting on the calibrated model", fontsize="medium")
-    axes[0].legend(fontsize="small", loc="lower right")
-    axes[0].grid(alpha=0.3)
+    plot_fig10(heldout, ax=axes[0], title="(a) Fig. 10 setting on the calibrated model")
     rob = heldout[(heldout["kind"] == "robot") & (heldout["algorithm"] == "sa")]
     axes[1].hist(rob["accepted"], bins=np.arange(-0.5, 100, 4), color="0.45")
     axes[1].axvspan(10, 30, color="C2", alpha=0.15, label="pre-registered band 10-30 (paper: ~20)")
@@ -125,5 +139,5 @@ def screen_levels(runs: pd.DataFrame) -> pd.DataFrame:
     return level_at(runs, 10)
 
 
-__all__ = ["protocol_tables", "plot_screen", "confirm_curves", "plot_confirm", "heldout_curves", "plot_heldout",
+__all__ = ["protocol_tables", "plot_fig10", "plot_screen", "confirm_curves", "plot_confirm", "heldout_curves", "plot_heldout",
            "knob_table", "screen_levels", "KNOBS"]

@@ -1,13 +1,12 @@
 """The hexapod dynamic model: leg beams, equations of motion, fast and reference integrators."""
 
 import hashlib as _hashlib
+from pathlib import Path as _Path
 
 #: Version of the model's numbers. Bump it whenever a change of the equations, the integrator or the
 #: measurement would change any simulated speed: every stored table (atlases, calibration runs) is
 #: stamped with it and refused once it no longer matches.
 MODEL_VERSION = "model-v1"
-
-from pathlib import Path as _Path
 
 
 def _invalidate_stale_numba_cache():

@@ -14,10 +14,46 @@ import numpy as np
 
 from ..params import N_LEGS, TRIPOD, Robot
 from . import beam
-from .equations import (L_CH, L_CV, L_DH, L_DV, L_GAH, L_GAV, L_GH, L_GV, L_KH, L_KV, L_MH, L_MV,
-                        L_R0, L_ROOT, L_SIDE, L_TRIPOD, N_L, N_P, N_STATE, P_CN, P_CT, P_DT, P_DUTY,
-                        P_FREQ, P_GX, P_GZ, P_IXX, P_IYY, P_KN, P_KT, P_MASS, P_MUK, P_MUS, P_ROUGH,
-                        P_SHIFT, P_TDX, P_TON, P_V0)
+from .equations import (
+    L_CH,
+    L_CV,
+    L_DH,
+    L_DV,
+    L_GAH,
+    L_GAV,
+    L_GH,
+    L_GV,
+    L_KH,
+    L_KV,
+    L_MH,
+    L_MV,
+    L_R0,
+    L_ROOT,
+    L_SIDE,
+    L_TRIPOD,
+    N_L,
+    N_P,
+    N_STATE,
+    P_CN,
+    P_CT,
+    P_DT,
+    P_DUTY,
+    P_FREQ,
+    P_GX,
+    P_GZ,
+    P_IXX,
+    P_IYY,
+    P_KN,
+    P_KT,
+    P_MASS,
+    P_MUK,
+    P_MUS,
+    P_ROUGH,
+    P_SHIFT,
+    P_TDX,
+    P_TON,
+    P_V0,
+)
 from .terrain import N_TRACK, roughness_tracks, track_spacing
 
 #: supported drive band of the simulator (Hz); the optimisers use a narrower band (50-1000 Hz)

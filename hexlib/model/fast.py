@@ -19,8 +19,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .equations import (N_FOOT_OUT, N_STATE, P_DT, P_FREQ, P_TON, accelerations,
-                        contact_forces, drive_voltages)
+from .equations import N_FOOT_OUT, N_STATE, P_DT, P_FREQ, P_TON, accelerations, contact_forces, drive_voltages
 
 #: foot measures recorded at each drive phase, all relative to the body (body frame), metres / m/s
 MEASURES = ("z", "x", "vz", "vx")

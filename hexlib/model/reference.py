@@ -20,8 +20,19 @@ from scipy.integrate import solve_ivp
 
 from ..params import Robot
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, max_model_frequency_hz, pack
-from .equations import (AIR, N_FOOT_OUT, N_STATE, P_CT, P_KN, P_MUK, P_MUS, STICK, accelerations,
-                        contact_forces, drive_voltages)
+from .equations import (
+    AIR,
+    N_FOOT_OUT,
+    N_STATE,
+    P_CT,
+    P_KN,
+    P_MUK,
+    P_MUS,
+    STICK,
+    accelerations,
+    contact_forces,
+    drive_voltages,
+)
 from .sim import SimSettings, _as_robots, _broadcast, _settings, timeline
 
 

@@ -18,7 +18,6 @@ always for a single-robot swarm) the slope term is skipped and only noise is app
 
 from __future__ import annotations
 
-
 from .base import update_personal_best
 from .individual import _FiniteDifferenceOptimizer
 
