@@ -70,7 +70,7 @@ POOLS = {
     "d0.0": (0.0, 1, 61000),
     "d1.0-uncal": (1.0, 160, 61001),
 }
-#: pools drawn from a named variant of data/model_variants.toml instead of the default model
+#: pools drawn from a named variant of hexlib/data/model_variants.toml instead of the default model
 #: ("d1.0-uncal": the 160 robots the studies used before calibration, kept as a sensitivity row)
 POOL_VARIANTS = {"d1.0-uncal": "uncalibrated-v1"}
 
@@ -194,7 +194,7 @@ def pool_inputs(pool: str) -> dict:
     """Everything that determines the atlas of ``pool``, as plain JSON-able data.
 
     The robots are regenerated from the pool's seed, so their resolved parameters stand for the
-    parameter files (data/nominal_robot.toml, data/swarm_variance.toml) as far as the pool uses them.
+    parameter files (hexlib/data/nominal_robot.toml, hexlib/data/swarm_variance.toml) as far as the pool uses them.
     """
     from .model import MODEL_VERSION
     from .model.sim import SimSettings

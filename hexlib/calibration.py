@@ -64,7 +64,7 @@ def check_knobs(drive_voltage_v, root_height_sigma_m, protocol: dict | None = No
 
 
 def variance_with(root_height_sigma_m: float) -> dict:
-    """The sampling distributions of ``data/swarm_variance.toml`` with the root-height sigma replaced."""
+    """The sampling distributions of ``hexlib/data/swarm_variance.toml`` with the root-height sigma replaced."""
     spec = {sec: {k: dict(v) for k, v in entries.items()} for sec, entries in variance_spec().items()}
     spec["per_leg"]["root_height_offset_m"]["sigma"] = float(root_height_sigma_m)
     return spec

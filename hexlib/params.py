@@ -1,6 +1,6 @@
 """Robot parameters: frozen dataclasses in SI units with provenance.
 
-The nominal numbers live in ``data/nominal_robot.toml``; every number there carries a source or an
+The nominal numbers live in ``hexlib/data/nominal_robot.toml``; every number there carries a source or an
 ``ASSUMPTION`` tag, which :func:`provenance` returns.  Per-leg fabrication scatter lives in
 :class:`LegVariation` (six values per field, legs ordered L1, L2, L3, R1, R2, R3 — L/R = left/right,
 1 = front), so a :class:`Robot` fully describes one physical robot on its own terrain patch.
@@ -17,14 +17,18 @@ import numbers
 import tomllib
 from dataclasses import dataclass, field
 from functools import cache
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+#: the parameter files ship inside the package (importlib.resources), so a wheel install works anywhere
+PACKAGE_DATA = resources.files("hexlib") / "data"
+NOMINAL_FILE = PACKAGE_DATA / "nominal_robot.toml"
+VARIANCE_FILE = PACKAGE_DATA / "swarm_variance.toml"
+VARIANTS_FILE = PACKAGE_DATA / "model_variants.toml"
+#: the repository's data/ folder (studies' inputs and results); exists in a checkout only
 DATA_DIR = Path(__file__).resolve().parents[1] / "data"
-NOMINAL_FILE = DATA_DIR / "nominal_robot.toml"
-VARIANCE_FILE = DATA_DIR / "swarm_variance.toml"
-VARIANTS_FILE = DATA_DIR / "model_variants.toml"
 
 LEG_NAMES = ("L1", "L2", "L3", "R1", "R2", "R3")
 #: tripod membership of each leg in LEG_NAMES order: A = {L1, R2, L3}, B = {R1, L2, R3}
@@ -244,7 +248,7 @@ class Robot:
 @cache
 def _load(path: Path) -> dict:
     try:
-        with open(path, "rb") as fh:
+        with path.open("rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
         raise FileNotFoundError(f"parameter file {path} not found: it ships with the repository; restore it "
@@ -279,7 +283,7 @@ def provenance(path: Path = NOMINAL_FILE) -> list[dict]:
 
 
 def nominal_robot() -> Robot:
-    """The nominal robot of ``data/nominal_robot.toml`` (identical legs, nominal terrain)."""
+    """The nominal robot of ``hexlib/data/nominal_robot.toml`` (identical legs, nominal terrain)."""
     path = NOMINAL_FILE
     d = _load(path)
     sec = {name: _values(_section(d, name, path), name, path)
@@ -301,12 +305,12 @@ def nominal_robot() -> Robot:
 
 
 def variance_spec() -> dict:
-    """The sampling distributions of ``data/swarm_variance.toml``."""
+    """The sampling distributions of ``hexlib/data/swarm_variance.toml``."""
     return _load(VARIANCE_FILE)
 
 
 def model_variants() -> dict:
-    """The named knob settings of ``data/model_variants.toml`` (name -> values and source)."""
+    """The named knob settings of ``hexlib/data/model_variants.toml`` (name -> values and source)."""
     d = _load(VARIANTS_FILE)
     return dict(d.get("variants", {}))
 
@@ -321,7 +325,7 @@ def model_variant(name: str) -> tuple[Robot, dict]:
 
     variants = model_variants()
     if name not in variants:
-        raise ValueError(f"variant={name!r}: valid variants are {sorted(variants)} (data/model_variants.toml)")
+        raise ValueError(f"variant={name!r}: valid variants are {sorted(variants)} (hexlib/data/model_variants.toml)")
     v = variants[name]
     base = nominal_robot()
     base = base.replace(drive=Drive(voltage_v=float(v["drive_voltage_v"]), tripod_shift=base.drive.tripod_shift))

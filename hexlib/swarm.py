@@ -1,6 +1,6 @@
 """Heterogeneous swarms: robots drawn with fabrication scatter and their own terrain.
 
-Distributions come from ``data/swarm_variance.toml`` (all ASSUMPTIONs, see that file).  ``diversity``
+Distributions come from ``hexlib/data/swarm_variance.toml`` (all ASSUMPTIONs, see that file).  ``diversity``
 scales every spread: 0 gives n copies of the base robot, 1 the nominal spread, 2 twice as wide.
 """
 
@@ -40,9 +40,9 @@ def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base:
 
     ``rng`` must be a ``numpy.random.Generator`` (the same generator state gives the same swarm);
     ``diversity`` >= 0 scales all spreads; ``terrain=False`` keeps every robot on the base terrain;
-    ``spec`` replaces the distributions of ``data/swarm_variance.toml`` (same layout as
+    ``spec`` replaces the distributions of ``hexlib/data/swarm_variance.toml`` (same layout as
     :func:`hexlib.params.variance_spec`, e.g. from :func:`hexlib.calibration.variance_with`);
-    ``variant`` names a knob setting of ``data/model_variants.toml`` (e.g. ``"uncalibrated-v1"``)
+    ``variant`` names a knob setting of ``hexlib/data/model_variants.toml`` (e.g. ``"uncalibrated-v1"``)
     and replaces both ``base`` and ``spec``.
     """
     if variant is not None:
@@ -62,7 +62,7 @@ def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base:
         spec = variance_spec()
     elif not isinstance(spec, dict) or not {"per_leg", "per_robot", "terrain"} <= set(spec):
         raise ValueError("spec must be a dict with sections 'per_leg', 'per_robot' and 'terrain' "
-                         "(the layout of data/swarm_variance.toml)")
+                         "(the layout of hexlib/data/swarm_variance.toml)")
     pl, pr, pt = spec["per_leg"], spec["per_robot"], spec["terrain"]
     robots = []
     for k in range(int(n)):
