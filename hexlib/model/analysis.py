@@ -27,10 +27,11 @@ from itertools import product
 import numpy as np
 import pandas as pd
 
+from .._checks import check_in_range
 from ..params import LEG_NAMES, N_LEGS, TRIPOD, Robot
 from . import beam
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, leg_geometry, leg_modes
-from .sim import DUTY_MAX, DUTY_MIN, SimSettings, Trajectory, _as_robots, check_in_range, walking_speed
+from .sim import DUTY_MAX, DUTY_MIN, SimSettings, Trajectory, _as_robots, walking_speed
 
 __all__ = ["leg_mode_table", "mode_shapes", "free_leg_response", "resonance_peaks", "foot_excursion", "dominant_frequency",
            "speed_sweep", "time_step_study", "time_step_summary", "best_gait"]
