@@ -30,8 +30,30 @@ KNOBS = ("drive_voltage_v", "root_height_sigma_m")
 CALIBRATION_VERSION = "calib-v1"
 
 
-def load_protocol(path: Path | str = CALIBRATION_FILE) -> dict:
-    """The pre-registered protocol (``data/calibration.toml``) as a dict."""
+def load_protocol(path: Path | str = CALIBRATION_FILE, amendment: int | None = None) -> dict:
+    """The pre-registered protocol (``data/calibration.toml``) as a dict.
+
+    With ``amendment=k`` the procedure of the k-th ``[[amendment]]`` table replaces the registered one
+    (knobs, targets, loss and held-out rules are never amended); ``protocol["amendment_number"]``
+    records which one is active (None: the original registration).
+    """
+    import copy
+
+    proto = _read_protocol(path)
+    out = copy.deepcopy(proto)
+    out.pop("amendment", None)
+    out["amendment_number"] = None
+    if amendment is not None:
+        amends = proto.get("amendment", [])
+        if isinstance(amendment, bool) or not isinstance(amendment, int) or not 1 <= amendment <= len(amends):
+            raise ValueError(f"amendment={amendment!r}: the protocol {path} has amendments 1..{len(amends)}")
+        a = amends[amendment - 1]
+        out["procedure"] = dict(out["procedure"], **{k: v for k, v in a.items() if k not in ("number", "date")})
+        out["amendment_number"] = amendment
+    return out
+
+
+def _read_protocol(path: Path | str) -> dict:
     path = Path(path)
     try:
         with open(path, "rb") as fh:
@@ -166,7 +188,9 @@ def screen_configs(protocol: dict | None = None, stage: int = 1, around: dict | 
     """Configurations of stage 1 (the grid) or stage 2 (the V0 line around ``around``)."""
     protocol = protocol or load_protocol()
     p = protocol["procedure"]
-    if stage == 1:
+    if stage == 1 and "screen_points" in p:
+        pairs = [(float(v), float(s)) for v, s in p["screen_points"]]
+    elif stage == 1:
         pairs = [(v, s) for v in p["screen_voltage_v"] for s in p["screen_root_sigma_m"]]
     elif stage == 2:
         if around is None:
@@ -268,8 +292,10 @@ def heldout_plan(protocol: dict, point: dict) -> list[tuple[list[dict], list[int
     k = {"drive_voltage_v": float(point["drive_voltage_v"]), "root_height_sigma_m": float(point["root_height_sigma_m"])}
     return [
         ([dict(k, algorithm="sa", n_robots=50, n_iterations=100)], list(p["confirm_seeds_50"][:5])),
-        ([dict(k, algorithm=a, n_robots=200, n_iterations=50) for a in ("pso", "cpso")], [9500, 9501, 9502, 9503, 9504]),
-        ([dict(k, algorithm=a, n_robots=50, n_iterations=20) for a in ("individual", "population")], [9510, 9511, 9512]),
+        ([dict(k, algorithm=a, n_robots=200, n_iterations=50) for a in ("pso", "cpso")],
+         list(p.get("heldout_seeds_fig10", [9500, 9501, 9502, 9503, 9504]))),
+        ([dict(k, algorithm=a, n_robots=50, n_iterations=20) for a in ("individual", "population")],
+         list(p.get("heldout_seeds_indpop", [9510, 9511, 9512]))),
     ]
 
 
@@ -385,7 +411,7 @@ def heldout_verdicts(confirm: pd.DataFrame, heldout: pd.DataFrame, protocol: dic
 
 
 # ---------------------------------------------------------------------------------- the committed tables
-def protocol_digest(protocol_path: Path | str = CALIBRATION_FILE) -> str:
+def protocol_digest(protocol_path: Path | str = CALIBRATION_FILE, amendment: int | None = None) -> str:
     """sha256 of what the calibration tables depend on: the protocol file, the nominal robot, the
     variance file, MODEL_VERSION and the simulation settings."""
     import hashlib
@@ -401,7 +427,8 @@ def protocol_digest(protocol_path: Path | str = CALIBRATION_FILE) -> str:
     spec = {sec: {k: {kk: vv for kk, vv in v.items() if kk != "source"} for k, v in ent.items()}
             for sec, ent in variance_with(0.0).items()}
     h = hashlib.sha256()
-    h.update(Path(protocol_path).read_bytes())
+    # the sections that govern these tables (a later amendment does not touch earlier tables)
+    h.update(json.dumps(load_protocol(protocol_path, amendment), sort_keys=True).encode())
     h.update(repr(base).encode())
     h.update(json.dumps(spec, sort_keys=True).encode())
     h.update(MODEL_VERSION.encode())
@@ -418,16 +445,25 @@ class StaleCalibrationError(ValueError):
     """Calibration tables computed from other inputs than the current model and protocol."""
 
 
-def load_tables(directory: Path | str = CALIBRATION_DIR) -> dict:
-    """The committed calibration tables; refused (naming the folder and the command) when stale."""
+def tables_dir(amendment: int | None = None) -> Path:
+    """Where the tables of the registration (None) or of amendment k live."""
+    return CALIBRATION_DIR if amendment is None else CALIBRATION_DIR / f"amendment{amendment}"
+
+
+def load_tables(directory: Path | str | None = None, amendment: int | None = None, *, required=None) -> dict:
+    """The committed calibration tables; refused (naming the folder and the command) when stale.
+
+    ``required``: the table names that must exist (default: all of a complete run).
+    """
     import json
 
-    d = Path(directory)
+    d = Path(directory) if directory is not None else tables_dir(amendment)
+    flag = "" if amendment is None else f" --amendment {amendment}"
     stamp = d / "inputs_digest.txt"
     if not stamp.exists():
         raise FileNotFoundError(f"{stamp} is missing: run `make calibration` "
                                 "(python -m hexlib.calibration run screen|refine|confirm|heldout)")
-    if stamp.read_text().strip() != protocol_digest():
+    if stamp.read_text().strip() != protocol_digest(amendment=amendment):
         raise StaleCalibrationError(
             f"the calibration tables in {d} were computed from another model, parameter file or protocol "
             "than the current one; recompute them with `make calibration`")
@@ -435,7 +471,9 @@ def load_tables(directory: Path | str = CALIBRATION_DIR) -> dict:
     for name, stage in _STAGE_OF.items():
         path = d / (f"{name}.json" if name == "chosen_point" else f"{name}.csv")
         if not path.exists():
-            raise FileNotFoundError(f"{path} is missing: run `python -m hexlib.calibration run {stage}`")
+            if required is not None and name not in required:
+                continue
+            raise FileNotFoundError(f"{path} is missing: run `python -m hexlib.calibration run {stage}{flag}`")
         out[name] = json.loads(path.read_text()) if path.suffix == ".json" else pd.read_csv(path)
     return out
 
@@ -468,9 +506,10 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run")
     r.add_argument("stage", choices=["screen", "refine", "confirm", "heldout"])
+    r.add_argument("--amendment", type=int, default=None, help="run the procedure of amendment N")
     args = ap.parse_args(argv)
-    proto = load_protocol()
-    out, cache = CALIBRATION_DIR, CALIBRATION_DIR / "cache"
+    proto = load_protocol(amendment=args.amendment)
+    out, cache = tables_dir(args.amendment), CALIBRATION_DIR / "cache"
     out.mkdir(parents=True, exist_ok=True)
     if args.stage == "screen":
         tab = run_screen(screen_configs(proto, 1), proto, cache_dir=cache)
@@ -478,17 +517,21 @@ def main(argv=None) -> int:
         screen_points(tab, proto).to_csv(out / "stage1_points.csv", index=False)
     elif args.stage == "refine":
         best = pd.read_csv(out / "stage1_points.csv").iloc[0]
-        tab = run_screen(screen_configs(proto, 2, around=best), proto, cache_dir=cache)
-        tab.to_csv(out / "stage2_runs.csv", index=False)
-        both = pd.concat([pd.read_csv(out / "stage1_runs.csv"), tab], ignore_index=True).drop_duplicates(
-            ["drive_voltage_v", "root_height_sigma_m", "n_robots", "seed", "iteration"])
+        both = pd.read_csv(out / "stage1_runs.csv")
+        if proto["procedure"].get("refine", True):
+            tab = run_screen(screen_configs(proto, 2, around=best), proto, cache_dir=cache)
+            tab.to_csv(out / "stage2_runs.csv", index=False)
+            both = pd.concat([both, tab], ignore_index=True).drop_duplicates(
+                ["drive_voltage_v", "root_height_sigma_m", "n_robots", "seed", "iteration"])
         pts = screen_points(both, proto)
         pts.to_csv(out / "screen_points.csv", index=False)
         chosen = pts.iloc[0]
         (out / "chosen_point.json").write_text(json.dumps(
             {"drive_voltage_v": float(chosen["drive_voltage_v"]),
              "root_height_sigma_m": float(chosen["root_height_sigma_m"]), "loss": float(chosen["loss"]),
-             "rule": "minimum pre-registered MAP loss over the stage-1 grid and the stage-2 line"}, indent=1) + "\n")
+             "rule": "minimum pre-registered MAP loss over the screened settings"
+                     + (" and the stage-2 line" if proto["procedure"].get("refine", True) else ""),
+             "amendment": args.amendment}, indent=1) + "\n")
     else:
         point = json.loads((out / "chosen_point.json").read_text())
         if args.stage == "confirm":
@@ -499,7 +542,7 @@ def main(argv=None) -> int:
             tab = run_heldout(proto, point, cache_dir=cache)
             tab.to_csv(out / "heldout_runs.csv", index=False)
             heldout_verdicts(pd.read_csv(out / "confirm_runs.csv"), tab, proto).to_csv(out / "heldout.csv", index=False)
-    (out / "inputs_digest.txt").write_text(protocol_digest() + "\n")
+    (out / "inputs_digest.txt").write_text(protocol_digest(amendment=args.amendment) + "\n")
     print(f"stage {args.stage}: tables written to {out}")
     return 0
 
