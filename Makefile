@@ -163,8 +163,10 @@ test: $(STAMP) citation ## Unit tests (not slow) + nbval of every notebook at sm
 lint: $(STAMP) ## ruff check of the library, tests and tools (config in pyproject.toml)
 	$(BIN)/ruff check hexlib tests tools benchmarks
 
-calibration: $(STAMP) ## Run the pre-registered calibration (data/calibration.toml) -> data/calibration/ (~1 h on 2 cores, resumable)
+# Registration 1, then amendment 1 (data/calibration.toml); each stage is cached and resumable.
+calibration: $(STAMP) ## Run the pre-registered calibration (data/calibration.toml) -> data/calibration/ (~2 h on 2 cores, resumable)
 	for st in screen refine confirm heldout; do $(BIN)/python -m hexlib.calibration run $$st; done
+	for st in screen refine confirm heldout; do $(BIN)/python -m hexlib.calibration run $$st --amendment 1; done
 
 # CITATION.cff is validated with cffconvert, which pins jsonschema < 4 (the notebook stack needs >= 4),
 # so it lives in its own small virtualenv under build/.

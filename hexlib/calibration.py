@@ -539,6 +539,11 @@ def main(argv=None) -> int:
             tab.to_csv(out / "confirm_runs.csv", index=False)
             target_verdicts(tab, proto).to_csv(out / "targets.csv", index=False)
         else:
+            verdicts = pd.read_csv(out / "targets.csv")["verdict"]
+            if not (verdicts == "met").all():
+                # the protocol judges the held-out claims only at a confirmed calibration
+                print("held-out checks not run: the targets were not met at the chosen point")
+                return 0
             tab = run_heldout(proto, point, cache_dir=cache)
             tab.to_csv(out / "heldout_runs.csv", index=False)
             heldout_verdicts(pd.read_csv(out / "confirm_runs.csv"), tab, proto).to_csv(out / "heldout.csv", index=False)

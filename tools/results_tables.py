@@ -49,7 +49,9 @@ def calibration_rows():
     if t is not None:
         for _, r in t.iterrows():
             rows.append((f"PSO swarm mean at iteration 10 ≈ 3.55 mm/s, {r['n_robots']} robots", "3.55",
-                         f"{r['mean_mm_s']:.2f} [{r['ci_lo']:.2f}, {r['ci_hi']:.2f}] ({r['seeds']} fresh swarms)",
+                         f"{r['mean_mm_s']:.2f} [{r['ci_lo']:.2f}, {r['ci_hi']:.2f}] ({r['seeds']} fresh swarms; "
+                         f"{r['attempt']}: V0 {r['drive_voltage_v']:.0f} V, root-height sigma "
+                         f"{1e3 * r['root_height_sigma_m']:.2f} mm)",
                          f"target {r['verdict']}",
                          "**calibration target** (notebook 03): the model was tuned to it, so it is not evidence"))
     h = _csv("03_heldout.csv")

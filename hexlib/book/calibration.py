@@ -8,6 +8,67 @@ import pandas as pd
 from ..calibration import KNOBS, level_at, t_interval
 
 
+def load_attempts(amendment: int | None) -> list[dict]:
+    """The registration and (if given) amendments 1..``amendment``: protocol, tables, digest, name."""
+    from ..calibration import load_protocol, load_tables, protocol_digest
+
+    out = []
+    for k in [None] + ([] if amendment is None else list(range(1, int(amendment) + 1))):
+        name = "registration 1" if k is None else f"amendment {k}"
+        tables = load_tables(amendment=k, required={"stage1_runs", "screen_points", "chosen_point", "confirm_runs",
+                                                    "targets"})
+        out.append({"name": name, "amendment": k, "protocol": load_protocol(amendment=k), "tables": tables,
+                    "digest": protocol_digest(amendment=k)})
+    return out
+
+
+def amendment_table(amendment: int | None) -> pd.DataFrame:
+    """What each amendment changed and why (as committed)."""
+    from ..calibration import CALIBRATION_FILE, _read_protocol
+
+    amends = _read_protocol(CALIBRATION_FILE).get("amendment", [])[: (amendment or 0)]
+    rows = []
+    for a in amends:
+        changed = {k: v for k, v in a.items() if k not in ("number", "date", "reason")}
+        rows.append({"amendment": a["number"], "date": a["date"], "reason": a["reason"],
+                     "procedure changed": "; ".join(f"{k} = {v}" for k, v in changed.items())})
+    return pd.DataFrame(rows)
+
+
+def settings_tried(attempts: list[dict]) -> pd.DataFrame:
+    """Every setting screened in every attempt, with its target means, swarms and loss."""
+    parts = []
+    for a in attempts:
+        t = knob_table(a["tables"]["screen_points"])
+        t.insert(0, "attempt", a["name"])
+        parts.append(t)
+    return pd.concat(parts, ignore_index=True)
+
+
+def targets_table(attempts: list[dict]) -> pd.DataFrame:
+    """The confirmation verdicts of every attempt, with the setting it confirmed."""
+    parts = []
+    for a in attempts:
+        t = a["tables"]["targets"].copy()
+        c = a["tables"]["chosen_point"]
+        t.insert(0, "attempt", a["name"])
+        t.insert(1, "drive_voltage_v", c["drive_voltage_v"])
+        t.insert(2, "root_height_sigma_m", c["root_height_sigma_m"])
+        parts.append(t)
+    return pd.concat(parts, ignore_index=True)
+
+
+def heldout_table(attempt: dict) -> pd.DataFrame:
+    """The held-out verdicts of the judged attempt, or every check marked 'not evaluated'."""
+    if "heldout" in attempt["tables"]:
+        return attempt["tables"]["heldout"]
+    rules = attempt["protocol"]["held_out"]
+    return pd.DataFrame([{"check": k, "paper": v["paper"], "rule": v["rule"], "value": float("nan"),
+                          "ci_lo": float("nan"), "ci_hi": float("nan"),
+                          "ours": "not evaluated: no attempt met both targets", "verdict": "not evaluated"}
+                         for k, v in rules.items()])
+
+
 def protocol_tables(protocol: dict) -> dict:
     """The pre-registered protocol as three tables: knobs, targets, held-out rules."""
     knobs = pd.DataFrame([{"knob": k, "range": v["range"], "prior_centre": v["prior_centre"],
@@ -139,5 +200,6 @@ def screen_levels(runs: pd.DataFrame) -> pd.DataFrame:
     return level_at(runs, 10)
 
 
-__all__ = ["protocol_tables", "plot_fig10", "plot_screen", "confirm_curves", "plot_confirm", "heldout_curves", "plot_heldout",
-           "knob_table", "screen_levels", "KNOBS"]
+__all__ = ["load_attempts", "amendment_table", "settings_tried", "targets_table", "heldout_table",
+           "protocol_tables", "plot_fig10", "plot_screen", "confirm_curves", "plot_confirm", "heldout_curves",
+           "plot_heldout", "knob_table", "screen_levels", "KNOBS"]
