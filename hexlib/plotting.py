@@ -134,16 +134,23 @@ def plot_clusters(result, ax=None, iteration=None, feature_column="feature_norm"
     if feature_column not in d.columns:
         feature_column = next(c for c in d.columns if c.startswith("feature_norm"))
     groups = d["group"].to_numpy()
-    sc = ax.scatter(d[feature_column].to_numpy(), d["speed_norm"].to_numpy(), c=groups,
-                    cmap="tab10" if groups.max() < 10 else "tab20", s=25, edgecolors="k", linewidths=0.3)
+    # groups are categories: 20 colours x marker shapes keep every group distinct (no colour bar)
+    import matplotlib.pyplot as plt
+
+    colors = plt.get_cmap("tab20").colors
+    markers = "osD^vP*X"
+    x_all, y_all = d[feature_column].to_numpy(), d["speed_norm"].to_numpy()
+    for g in np.unique(groups):
+        m = groups == g
+        ax.scatter(x_all[m], y_all[m], color=colors[int(g) % 20], marker=markers[(int(g) // 20) % len(markers)],
+                   s=25, edgecolors="k", linewidths=0.3)
     for g in np.unique(groups):
         m = groups == g
         ax.annotate(str(g), (np.mean(d[feature_column].to_numpy()[m]), np.mean(d["speed_norm"].to_numpy()[m])),
                     fontsize="small", ha="center", va="center", alpha=0.7)
     ax.set_xlabel("Normalised sensing feature (-)")
     ax.set_ylabel("Normalised speed (-)")
-    ax.set_title(f"Clusters at iteration {it}: {len(np.unique(groups))} groups")
-    ax.figure.colorbar(sc, ax=ax, label="group")
+    ax.set_title(f"Clusters at iteration {it}: {len(np.unique(groups))} groups (number: group label)")
     return ax
 
 

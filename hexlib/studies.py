@@ -210,7 +210,8 @@ def confidence_band(table: pd.DataFrame, metric: str, by="label", level: float =
     """Mean of ``metric`` over seeds per iteration, with a Student-t confidence interval."""
     check_real(level, "level", low=0.0, high=1.0, low_open=True, high_open=True)
     by = [by] if isinstance(by, str) else list(by)
-    g = table.groupby(by + ["iteration"])[metric]
+    # sort=False keeps the configurations in the order the study lists them ("every 2" before "every 10")
+    g = table.groupby(by + ["iteration"], sort=False)[metric]
     out = g.agg(["mean", "std", "count"]).reset_index()
     t = stats.t.ppf(0.5 + level / 2, np.maximum(out["count"] - 1, 1))
     half = np.where(out["count"] > 1, t * out["std"] / np.sqrt(out["count"]), np.nan)
@@ -280,7 +281,7 @@ def summarise_final(table: pd.DataFrame, metrics, by="label", iteration: int | N
     frames = []
     for m in metrics:
         fv = final_values(table, m, iteration, by=by_l)
-        g = fv.groupby(by_l)[m].agg(["mean", "std", "count"]).reset_index()
+        g = fv.groupby(by_l, sort=False)[m].agg(["mean", "std", "count"]).reset_index()
         t = stats.t.ppf(0.5 + level / 2, np.maximum(g["count"] - 1, 1))
         half = np.where(g["count"] > 1, t * g["std"] / np.sqrt(g["count"]), np.nan)
         g = g.rename(columns={"mean": f"{m}", "std": f"{m}_sd", "count": "n_seeds"})

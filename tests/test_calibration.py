@@ -1,6 +1,5 @@
 """hexlib.calibration: the pre-registered protocol is executed as written, and its tables are guarded."""
 
-import json
 
 import numpy as np
 import pandas as pd
@@ -85,10 +84,21 @@ def test_stale_or_missing_tables_are_refused(tmp_path):
 
 
 def test_committed_tables_are_current():
-    """The committed tables belong to the current model and protocol (else: make calibration)."""
-    t = cal.load_tables()
-    assert set(t["targets"]["verdict"]) <= {"met", "not met"}
-    assert len(t["heldout"]) == len(cal.load_protocol()["held_out"])
-    chosen = t["chosen_point"]
-    assert cal.check_knobs(chosen["drive_voltage_v"], chosen["root_height_sigma_m"])
-    assert json.dumps(chosen)
+    """The committed tables of every attempt belong to the current model and protocol (else: make calibration)."""
+    from hexlib.book.calibration import load_attempts
+
+    attempts = load_attempts(len(cal._read_protocol(cal.CALIBRATION_FILE).get("amendment", [])))
+    for a in attempts:
+        t = a["tables"]
+        assert set(t["targets"]["verdict"]) <= {"met", "not met"} and len(t["targets"]) == 2
+        chosen = t["chosen_point"]
+        assert cal.check_knobs(chosen["drive_voltage_v"], chosen["root_height_sigma_m"])
+        # the chosen point is the minimum of the registered loss over what was screened
+        pts = t["screen_points"]
+        assert pts["loss"].iloc[0] == pts["loss"].min()
+        assert (pts.iloc[0]["drive_voltage_v"], pts.iloc[0]["root_height_sigma_m"]) == (
+            chosen["drive_voltage_v"], chosen["root_height_sigma_m"])
+        if "heldout" in t:  # judged only where both targets were met
+            assert (t["targets"]["verdict"] == "met").all()
+            assert len(t["heldout"]) == len(a["protocol"]["held_out"])
+    assert attempts[0]["tables"]["targets"]["verdict"].tolist() == ["not met", "not met"]  # registration 1
