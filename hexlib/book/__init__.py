@@ -25,8 +25,8 @@ def smoke_mode() -> bool:
     return v == "1"
 
 
-def report_outputs(prefix: str, results_dir, fig_dir, since: float) -> list[str]:
-    """Print (and return) the names of the files starting with ``prefix`` written since ``since``.
+def report_outputs(prefix: str, results_dir, fig_dir, since: float) -> None:
+    """Print the names of the files starting with ``prefix`` written since ``since``.
 
     ``since`` is a ``time.time()`` stamp taken when the notebook started. Raises if the notebook
     wrote nothing or a written file is empty, so the check can fail. Only names are printed, so
@@ -48,7 +48,7 @@ def report_outputs(prefix: str, results_dir, fig_dir, since: float) -> list[str]
     print(f"{len(names)} outputs written:")
     for n in names:
         print("  " + n)
-    return names
+    # nothing is returned: a displayed return value would differ between the kernels nbval and papermill use
 
 
 def now() -> float:
