@@ -102,3 +102,24 @@ def test_committed_tables_are_current():
             assert (t["targets"]["verdict"] == "met").all()
             assert len(t["heldout"]) == len(a["protocol"]["held_out"])
     assert attempts[0]["tables"]["targets"]["verdict"].tolist() == ["not met", "not met"]  # registration 1
+
+
+def test_variants_agree_with_the_parameter_files_and_the_calibration():
+    import hexlib.params as params
+
+    v = params.model_variants()
+    default = params._load(params.VARIANTS_FILE)["default"]["name"]
+    robot = params.nominal_robot()
+    spec = params.variance_spec()
+    assert v[default]["drive_voltage_v"] == robot.drive.voltage_v
+    assert v[default]["root_height_sigma_m"] == spec["per_leg"]["root_height_offset_m"]["sigma"]
+    # calibrated-v1 is the point the last amendment confirmed
+    n = len(cal._read_protocol(cal.CALIBRATION_FILE).get("amendment", []))
+    t = cal.load_tables(amendment=n, required={"chosen_point", "targets"})
+    assert (t["targets"]["verdict"] == "met").all()
+    assert v["calibrated-v1"]["drive_voltage_v"] == t["chosen_point"]["drive_voltage_v"]
+    assert v["calibrated-v1"]["root_height_sigma_m"] == t["chosen_point"]["root_height_sigma_m"]
+    base, spec1 = params.model_variant("calibrated-v1")
+    assert base.drive.voltage_v == 115.0 and spec1["per_leg"]["root_height_offset_m"]["sigma"] == 0.0
+    with pytest.raises(ValueError, match="valid variants"):
+        params.model_variant("nope")
