@@ -68,7 +68,8 @@ def claims_rows():
     rows = []
     it = _get(s4, "pso_iterations_to_steady_robot")
     med = _get(s4, "swarm_pso_iterations_to_steady_median")
-    post = "one seed; rule written after the numbers were known (the held-out row above is the pre-registered test)"
+    post = ("pre-calibration model, one seed; rule written after the numbers were known "
+            "(the held-out row above is the pre-registered test)")
     rows.append(("PSO settles in ~6 iterations for a robot in a swarm of 50", "6",
                  f"{_fmt(it, 0)} (followed robot); {_fmt(med, 0)} (median over the 50)",
                  "—" if math.isnan(it) else ("holds" if it <= 10 else "does not hold"),
@@ -98,16 +99,17 @@ def claims_rows():
         ceil = (f"; the model's ceilings: mean of each robot's own best {r['oracle_mean_mm_s']:.2f} mm/s, "
                 f"best single shared setting {r['best_shared_mm_s']:.2f} mm/s (pool d1.0, notebook 07)")
     rows.append(("PSO swarm mean (200 robots) ≈ 3.55 mm/s, end of the Fig. 10 run", "3.55", _fmt(p), "—",
-                 "one seed, iteration 49 (the calibration target above is iteration 10)" + ceil))
+                 "pre-calibration model, one seed, iteration 49 (the calibration target above is iteration 10)" + ceil))
     c = _get(s5, "cpso_final_mean_mm_s")
-    rows.append(("CPSO swarm mean (200 robots) ≈ 3.7 mm/s", "3.7", _fmt(c), "—", "one seed, iteration 49"))
+    rows.append(("CPSO swarm mean (200 robots) ≈ 3.7 mm/s", "3.7", _fmt(c), "—", "pre-calibration model, one seed, iteration 49"))
     imp = _get(s5, "improvement_pct")
     verdict = "—"
     if not math.isnan(imp):
         verdict = "CPSO better" if imp > 0 else "CPSO not better"
     rows.append(("CPSO improves on PSO by 23 % (abstract, Sec. V) / 6 % (conclusion); 3.55 → 3.7 is 4.2 %",
                  "23 / 6 / 4.2", _fmt(imp, 1, pct=True), verdict,
-                 "one seed; the pre-registered test is the held-out CPSO - PSO row; over 30 swarms see *Findings beyond the paper*"))
+                 "pre-calibration model, one seed; the pre-registered test is the held-out CPSO - PSO row; "
+                 "over 30 swarms see *Findings beyond the paper*"))
     return rows
 
 

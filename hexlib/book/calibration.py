@@ -90,13 +90,14 @@ def plot_screen(points: pd.DataFrame, protocol: dict, chosen: dict, axes=None):
         _, axes = plt.subplots(1, len(names), figsize=(6 * len(names), 4), sharey=True)
     sigmas = sorted(points["root_height_sigma_m"].unique())
     cmap = plt.get_cmap("viridis")
+    s_lo, s_hi = protocol["knobs"]["root_height_sigma_m"]["range"]  # one colour per sigma in every figure
     for ax, name in zip(np.atleast_1d(axes), names):
         t = protocol["targets"][name]
         lo, hi = t["paper_value_mm_s"] * (1 - t["tolerance_rel"]), t["paper_value_mm_s"] * (1 + t["tolerance_rel"])
         ax.axhspan(lo, hi, color="0.85", label=f"target {t['paper_value_mm_s']} mm/s +-{100 * t['tolerance_rel']:.0f} %")
-        for j, s in enumerate(sigmas):
+        for s in sigmas:
             sub = points[points["root_height_sigma_m"] == s].sort_values("drive_voltage_v")
-            ax.plot(sub["drive_voltage_v"], sub[f"m_{name}"], "o-", ms=4, color=cmap(j / max(1, len(sigmas) - 1)),
+            ax.plot(sub["drive_voltage_v"], sub[f"m_{name}"], "o-", ms=4, color=cmap((s - s_lo) / (s_hi - s_lo)),
                     label=f"root-height sigma {s * 1e3:.2f} mm")
         ax.plot([chosen["drive_voltage_v"]], [points.iloc[0][f"m_{name}"]], "*", ms=16, color="C3", label="chosen (MAP)")
         ax.set_xlabel("drive amplitude V0 (V)")
