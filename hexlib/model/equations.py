@@ -184,22 +184,15 @@ def contact_forces(y, P, LEG, TER, mode, anchor, sdir, apply_transitions, foot_o
             # and trial-force work is skipped (the reference, without transitions, keeps the full
             # path: its switching functions read the trial force of airborne feet too)
             mode[i] = AIR
+            for k in range(N_FOOT_OUT):  # forces, trial forces and speeds are zero
+                foot_out[i, k] = 0.0
             foot_out[i, 0] = px
             foot_out[i, 1] = py
             foot_out[i, 2] = pz
-            foot_out[i, 3] = 0.0
-            foot_out[i, 4] = 0.0
-            foot_out[i, 5] = 0.0
             foot_out[i, 6] = gap
-            foot_out[i, 7] = 0.0
-            foot_out[i, 8] = 0.0
-            foot_out[i, 9] = 0.0
             foot_out[i, 10] = bx
             foot_out[i, 11] = by
             foot_out[i, 12] = bz
-            foot_out[i, 13] = 0.0
-            foot_out[i, 14] = 0.0
-            foot_out[i, 15] = 0.0
             continue
         pvx = vx + (wy * wrz - wz * wry) + r00 * ubx + r02 * ubz
         pvy = vy + (wz * wrx - wx * wrz) + r10 * ubx + r12 * ubz
