@@ -30,7 +30,7 @@ export JUPYTER_PREFER_ENV_PATH := 1
 #    explicitly so an MPLBACKEND inherited from the caller's shell cannot leak
 #    into the kernels.
 TEST_ENV   := MPLBACKEND=Agg
-KERNEL_ENV := MPLBACKEND=module://matplotlib_inline.backend_inline HEXLIB_PROGRESS=0
+KERNEL_ENV := MPLBACKEND=module://matplotlib_inline.backend_inline HEXLIB_PROGRESS=0 HEXLIB_HEADLESS=1
 
 PAPERMILL_OPTS ?=
 PYTEST_OPTS ?=
@@ -126,6 +126,7 @@ atlas: $(STAMP) ## Build missing or stale landscape atlases data/atlas/*.npz (py
 build/html/%.html: build/notebooks/%.ipynb | $(STAMP)
 	@mkdir -p $(@D)
 	$(BIN)/jupyter nbconvert --to html --output-dir $(@D) $<
+	$(BIN)/python tools/html_alt_text.py $@
 
 reproduce: $(EXECUTED) $(HTML) | $(STAMP) ## Execute all notebooks/NN_*.ipynb in order -> build/notebooks, build/html/index.html
 	@mkdir -p build/html

@@ -67,3 +67,15 @@ def test_dashboard_renders_in_headless_chromium(dashboard, tmp_path):
     keep = os.environ.get("HEXLIB_SCREENSHOT")
     if keep:
         shutil.copy(shot, keep)
+
+
+def test_notebook_html_export_gives_every_figure_an_alt_text(tmp_path):
+    nb = ROOT / "notebooks" / "03_calibration.ipynb"
+    subprocess.run([sys.executable, "-m", "jupyter", "nbconvert", "--to", "html", "--output-dir", str(tmp_path), str(nb)],
+                   check=True, capture_output=True)
+    page = tmp_path / "03_calibration.html"
+    subprocess.run([sys.executable, str(ROOT / "tools" / "html_alt_text.py"), str(page)], check=True, capture_output=True)
+    p = _Refs()
+    p.feed(page.read_text())
+    assert len(p.images) >= 3
+    assert all(a and a.startswith("Figure ") and "notebook 03" in a for a in p.alts), p.alts
