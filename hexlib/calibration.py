@@ -21,7 +21,7 @@ import pandas as pd
 
 from .optimize import ParticleSwarm
 from .optimize.space import SearchSpace, initial_positions
-from .params import DATA_DIR, Drive, nominal_robot, variance_spec
+from .params import DATA_DIR, knob_setting
 from .swarm import sample_swarm
 
 CALIBRATION_FILE = DATA_DIR / "calibration.toml"
@@ -87,16 +87,24 @@ def check_knobs(drive_voltage_v, root_height_sigma_m, protocol: dict | None = No
 
 def variance_with(root_height_sigma_m: float) -> dict:
     """The sampling distributions of ``hexlib/data/swarm_variance.toml`` with the root-height sigma replaced."""
-    spec = {sec: {k: dict(v) for k, v in entries.items()} for sec, entries in variance_spec().items()}
-    spec["per_leg"]["root_height_offset_m"]["sigma"] = float(root_height_sigma_m)
-    return spec
+    return knob_setting(0.0, root_height_sigma_m)[1]
 
 
 def calibration_swarm(n: int, rng: np.random.Generator, drive_voltage_v: float, root_height_sigma_m: float) -> list:
     """``n`` robots drawn at diversity 1 with the given knob setting (same ``rng`` state, same draws)."""
-    base = nominal_robot()
-    base = base.replace(drive=Drive(voltage_v=float(drive_voltage_v), tripod_shift=base.drive.tripod_shift))
-    return sample_swarm(n, rng, diversity=1.0, base=base, spec=variance_with(root_height_sigma_m))
+    base, spec = knob_setting(drive_voltage_v, root_height_sigma_m)
+    return sample_swarm(n, rng, diversity=1.0, base=base, spec=spec)
+
+
+def _iteration_summary(history: pd.DataFrame, current: str = "speed_mm_s") -> pd.DataFrame:
+    """Per iteration: swarm means of the ``current`` and best speed, fractions of trials < 2 and > 5 mm/s."""
+    g = history.groupby("iteration")
+    return pd.DataFrame({
+        "mean_speed_mm_s": g[current].mean(),
+        "mean_best_speed_mm_s": g["best_speed_mm_s"].mean(),
+        "frac_slow": g["speed_mm_s"].apply(lambda s: float(np.mean(s < 2.0))),
+        "frac_fast": g["speed_mm_s"].apply(lambda s: float(np.mean(s > 5.0))),
+    }).reset_index()
 
 
 def pso_level_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
@@ -119,14 +127,7 @@ def pso_level_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
         return pd.DataFrame({"iteration": [-1], "mean_speed_mm_s": [np.nan], "mean_best_speed_mm_s": [np.nan],
                              "frac_slow": [np.nan], "frac_fast": [np.nan], "diverged": [True],
                              "message": [str(e)[:200]]})
-    h = res.history
-    g = h.groupby("iteration")
-    out = pd.DataFrame({
-        "mean_speed_mm_s": g["speed_mm_s"].mean(),
-        "mean_best_speed_mm_s": g["best_speed_mm_s"].mean(),
-        "frac_slow": g["speed_mm_s"].apply(lambda s: float(np.mean(s < 2.0))),
-        "frac_fast": g["speed_mm_s"].apply(lambda s: float(np.mean(s > 5.0))),
-    }).reset_index()
+    out = _iteration_summary(res.history)
     out["diverged"] = False
     out["message"] = ""
     return out
@@ -268,13 +269,7 @@ def heldout_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     res = opt.run(obj, int(config["n_iterations"]), rng=run_rng, init=init, progress=False)
     h = res.history
     cur = "current_speed_mm_s" if alg == "sa" else "speed_mm_s"
-    g = h.groupby("iteration")
-    it = pd.DataFrame({
-        "mean_speed_mm_s": g[cur].mean(),
-        "mean_best_speed_mm_s": g["best_speed_mm_s"].mean(),
-        "frac_slow": g["speed_mm_s"].apply(lambda s: float(np.mean(s < 2.0))),
-        "frac_fast": g["speed_mm_s"].apply(lambda s: float(np.mean(s > 5.0))),
-    }).reset_index()
+    it = _iteration_summary(h, cur)
     it.insert(0, "kind", "iteration")
     last = h[h["iteration"] == h["iteration"].max()].sort_values("robot")
     acc = (h[h["iteration"] > 0].groupby("robot")["accepted"].sum().astype(float).to_numpy()
@@ -422,10 +417,9 @@ def protocol_digest(protocol_path: Path | str = CALIBRATION_FILE, amendment: int
 
     # the two knobs are set explicitly by every calibration run, so their values in the parameter
     # files (today's defaults) are left out: writing the calibrated values there keeps the tables valid
-    base = nominal_robot()
-    base = base.replace(drive=Drive(voltage_v=0.0, tripod_shift=base.drive.tripod_shift))
+    base, spec = knob_setting(0.0, 0.0)
     spec = {sec: {k: {kk: vv for kk, vv in v.items() if kk != "source"} for k, v in ent.items()}
-            for sec, ent in variance_with(0.0).items()}
+            for sec, ent in spec.items()}
     h = hashlib.sha256()
     # the sections that govern these tables (a later amendment does not touch earlier tables)
     h.update(json.dumps(load_protocol(protocol_path, amendment), sort_keys=True).encode())

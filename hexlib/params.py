@@ -315,20 +315,23 @@ def model_variants() -> dict:
     return dict(d.get("variants", {}))
 
 
-def model_variant(name: str) -> tuple[Robot, dict]:
-    """Base robot and sampling distributions of a named variant, for ``sample_swarm(base=, spec=)``.
-
-    A variant sets the drive amplitude of every robot and the leg root-height scatter; everything
-    else is the default model.
-    """
+def knob_setting(drive_voltage_v: float, root_height_sigma_m: float) -> tuple[Robot, dict]:
+    """Base robot and sampling distributions with the two calibrated knobs set (for
+    ``sample_swarm(base=, spec=)``): every robot's drive amplitude and the leg root-height scatter;
+    everything else is the default model."""
     import copy
 
+    base = nominal_robot()
+    base = base.replace(drive=Drive(voltage_v=float(drive_voltage_v), tripod_shift=base.drive.tripod_shift))
+    spec = copy.deepcopy(variance_spec())
+    spec["per_leg"]["root_height_offset_m"]["sigma"] = float(root_height_sigma_m)
+    return base, spec
+
+
+def model_variant(name: str) -> tuple[Robot, dict]:
+    """Base robot and sampling distributions of a named variant (:func:`knob_setting` of its values)."""
     variants = model_variants()
     if name not in variants:
         raise ValueError(f"variant={name!r}: valid variants are {sorted(variants)} (hexlib/data/model_variants.toml)")
     v = variants[name]
-    base = nominal_robot()
-    base = base.replace(drive=Drive(voltage_v=float(v["drive_voltage_v"]), tripod_shift=base.drive.tripod_shift))
-    spec = copy.deepcopy(variance_spec())
-    spec["per_leg"]["root_height_offset_m"]["sigma"] = float(v["root_height_sigma_m"])
-    return base, spec
+    return knob_setting(v["drive_voltage_v"], v["root_height_sigma_m"])

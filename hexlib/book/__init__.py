@@ -9,7 +9,6 @@
 from __future__ import annotations
 
 import os
-import time
 from pathlib import Path
 
 __all__ = ["smoke_mode", "report_outputs", "SMOKE_ENV"]
@@ -49,8 +48,3 @@ def report_outputs(prefix: str, results_dir, fig_dir, since: float) -> None:
     for n in names:
         print("  " + n)
     # nothing is returned: a displayed return value would differ between the kernels nbval and papermill use
-
-
-def now() -> float:
-    """Wall-clock stamp for :func:`report_outputs` (``time.time()``)."""
-    return time.time()

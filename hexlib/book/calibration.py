@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..calibration import KNOBS, level_at, t_interval
+from ..calibration import t_interval
 
 
 def load_attempts(amendment: int | None) -> list[dict]:
@@ -196,11 +196,6 @@ def knob_table(points: pd.DataFrame) -> pd.DataFrame:
     return t[cols]
 
 
-def screen_levels(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per setting and swarm: the iteration-10 level (the seed-level numbers behind each point)."""
-    return level_at(runs, 10)
-
-
 __all__ = ["load_attempts", "amendment_table", "settings_tried", "targets_table", "heldout_table",
            "protocol_tables", "plot_fig10", "plot_screen", "confirm_curves", "plot_confirm", "heldout_curves",
-           "plot_heldout", "knob_table", "screen_levels", "KNOBS"]
+           "plot_heldout", "knob_table"]

@@ -27,8 +27,8 @@ N_MEAS = 4
 
 # per-robot scalar outputs
 O_SPEED_X, O_SPEED_Y, O_CONTACT, O_MEAN_Z, O_STATUS, O_T_FAIL, O_N_STROBE, O_MEAN_PITCH, \
-    O_MEAN_ROLL, O_X_END, O_EARLY_STOP = range(11)
-N_OUT = 11
+    O_MEAN_ROLL, O_X_END = range(10)
+N_OUT = 10
 
 STATUS_OK, STATUS_DIVERGED = 0, 1
 Q_LIMIT_M = 5e-3  # a foot deflection above 5 mm is far outside the linear beam model: diverged
@@ -221,7 +221,6 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_p
     out[5] = t_fail
     out[6] = s_n
     out[9] = y[0]
-    out[10] = 1.0 if stop else 0.0
     return n_rec
 
 

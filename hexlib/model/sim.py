@@ -40,7 +40,7 @@ class SimSettings:
     n_phase: int = 36
     #: "full" measures over the whole window; "adaptive" stops at the first cycle start after
     #: ``min_window_s`` where the speed's standard error is below max(speed_se_mm_s,
-    #: speed_se_rel * |speed|) - a shorter, slightly different estimate (see notebook 00)
+    #: speed_se_rel * |speed|) - a shorter, slightly different estimate (tests/test_adaptive_window.py)
     window_mode: str = "full"
     min_window_s: float = 0.1
     speed_se_mm_s: float = 0.01
