@@ -64,7 +64,7 @@ ATLAS_DIR = Path(os.environ.get("HEXLIB_ATLAS_DIR") or Path(__file__).resolve().
 #: name -> (diversity, n_robots, seed).  d0.0 has one robot: with diversity 0 every robot is the
 #: nominal robot on the nominal terrain, so one landscape describes the whole swarm.
 POOLS = {
-    "d1.0": (1.0, 160, 61001),
+    "d1.0": (1.0, 400, 61001),
     "d2.0": (2.0, 80, 61002),
     "d0.5": (0.5, 80, 61003),
     "d0.0": (0.0, 1, 61000),

@@ -49,10 +49,12 @@ def test_map_loss_follows_the_registered_formula():
 def test_variance_override_touches_only_the_root_height():
     from hexlib.params import variance_spec
 
+    file_sigma = variance_spec()["per_leg"]["root_height_offset_m"]["sigma"]
+    assert file_sigma != 1e-5
     spec = cal.variance_with(1e-5)
     base = variance_spec()
     assert spec["per_leg"]["root_height_offset_m"]["sigma"] == 1e-5
-    assert base["per_leg"]["root_height_offset_m"]["sigma"] == 0.2e-3  # the file's value is not mutated
+    assert base["per_leg"]["root_height_offset_m"]["sigma"] == file_sigma  # the file's value is not mutated
     spec["per_leg"]["root_height_offset_m"]["sigma"] = base["per_leg"]["root_height_offset_m"]["sigma"]
     assert spec == base
 
