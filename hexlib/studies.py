@@ -11,6 +11,10 @@ positions and returns one row per iteration with:
   would walk at if the search stopped now (the number that matters to a user);
 * ``frac_oracle`` - ``sum(deployed) / sum(oracle)`` over the swarm, the oracle being each robot's
   best tabulated speed; ``mean_regret_mm_s`` - mean of ``oracle - deployed``;
+* ``frac_slow``, ``frac_fast`` - fractions of the current (true) trials below 2 and above 5 mm/s;
+* SA only: ``mean_current_speed_mm_s`` (true speed of the chains' current states) and
+  ``frac_accepted`` (fraction of robots that accepted their proposal at this step; 1 at iteration 0,
+  whose start is the chains' first state);
 * ``mean_norm_score`` - mean over robots of ``(deployed - worst) / (oracle - worst)``, ``worst``
   being the robot's lowest tabulated speed: 0 = the worst setting, 1 = the best. Unlike
   ``frac_oracle`` it stays meaningful when some robots only have negative speeds (robots that slide
@@ -35,6 +39,7 @@ from scipy import stats
 
 from .atlas import CHANNEL_NAMES, AtlasObjective, load_atlas
 from .optimize import (
+    BayesianSearch,
     ClusteredParticleSwarm,
     IndividualAlgorithm,
     ParticleSwarm,
@@ -45,12 +50,19 @@ from .optimize import (
     initial_positions,
 )
 from .optimize._validation import check_choice, check_generator, check_int, check_real
+from .optimize.annealing import PROPOSALS
+from .optimize.clustering import METHODS, NORMALIZATIONS
+from .optimize.cpso import GROUPINGS
+from .optimize.pso import RAND_MODES
 
 __all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "make_optimizer", "final_values",
            "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE", "run_study",
            "paired_table", "STUDY_VERSION", "initial_grouping_quality"]
 
-ALGORITHMS = ("pso", "cpso", "sa", "random", "individual", "population")
+ALGORITHMS = ("pso", "cpso", "sa", "random", "individual", "population", "bayes")
+
+#: the paper's speed classes (Sec. III-B): slow below, fast above (mm/s)
+SLOW_MM_S, FAST_MM_S = 2.0, 5.0
 
 #: the sensing channel chosen in notebook 02 (mean foot height of L3 at 340 deg)
 PAPER_FEATURE = "z_L3_340"
@@ -69,6 +81,8 @@ SENSING = {
 _DEFAULTS = dict(
     label=None, algorithm="pso", pool="d1.0", n_robots=50, n_iter=50, sensing="feature", noise_mm_s=0.0,
     w_swarm=0.4, w_self=0.2, w_inertia=0.1, w_group=0.8, max_group=10, recluster_every=None,
+    grouping="cluster", cluster_method="tree_split", normalize="minmax", pack=True, rand="per_dimension",
+    sa_proposal="local",
 )
 
 
@@ -86,6 +100,13 @@ def study_config(**kw) -> dict:
     check_int(c["max_group"], "max_group", low=1)
     if c["recluster_every"] is not None:
         check_int(c["recluster_every"], "recluster_every", low=1)
+    check_choice(c["grouping"], "grouping", GROUPINGS)
+    check_choice(c["cluster_method"], "cluster_method", METHODS)
+    check_choice(c["normalize"], "normalize", NORMALIZATIONS)
+    check_choice(c["rand"], "rand", RAND_MODES)
+    check_choice(c["sa_proposal"], "sa_proposal", PROPOSALS)
+    if not isinstance(c["pack"], bool):
+        raise ValueError(f"pack={c['pack']!r}: valid values are True and False")
     if c["label"] is None:
         c["label"] = c["algorithm"] if c["algorithm"] != "cpso" else f"cpso[{c['sensing']}]"
     return c
@@ -95,14 +116,19 @@ def make_optimizer(config: dict):
     """The optimiser a configuration names, with its weights."""
     a = config["algorithm"]
     if a == "pso":
-        return ParticleSwarm(w_swarm=config["w_swarm"], w_self=config["w_self"], w_inertia=config["w_inertia"])
+        return ParticleSwarm(w_swarm=config["w_swarm"], w_self=config["w_self"], w_inertia=config["w_inertia"],
+                             rand=config["rand"])
     if a == "cpso":
         return ClusteredParticleSwarm(
             w_swarm=config["w_swarm"], w_self=config["w_self"], w_inertia=config["w_inertia"],
             w_group=config["w_group"], max_group=config["max_group"], w_ss=SENSING[config["sensing"]][1],
-            recluster_every=config["recluster_every"])
+            recluster_every=config["recluster_every"], grouping=config["grouping"],
+            method=config["cluster_method"], normalize=config["normalize"], pack=config["pack"],
+            rand=config["rand"])
     if a == "sa":
-        return SimulatedAnnealing()
+        return SimulatedAnnealing(proposal=config["sa_proposal"])
+    if a == "bayes":
+        return BayesianSearch()
     if a == "random":
         return RandomSearch()
     if a == "individual":
@@ -172,7 +198,7 @@ def _scored_run(config, rng, simulator):
         else:
             true_now = objective.true_speed(g["frequency_hz"].to_numpy(), g["duty_cycle"].to_numpy())
             deployed = objective.true_speed(g["best_frequency_hz"].to_numpy(), g["best_duty_cycle"].to_numpy())
-        rows.append({
+        row = {
             "iteration": int(k), "trials_per_robot": int(k) + 1,
             "mean_speed_mm_s": float(g["speed_mm_s"].mean()),
             "mean_true_speed_mm_s": float(true_now.mean()),
@@ -181,7 +207,14 @@ def _scored_run(config, rng, simulator):
             "mean_regret_mm_s": float((oracle - deployed).mean()),
             "mean_norm_score": float(np.where(flat, 1.0, (deployed - worst) / np.where(flat, 1.0, span)).mean()),
             "mean_oracle_mm_s": float(oracle.mean()),
-        })
+            "frac_slow": float(np.mean(true_now < SLOW_MM_S)), "frac_fast": float(np.mean(true_now > FAST_MM_S)),
+        }
+        if "current_speed_mm_s" in g:  # SA: the chain's state after the decision, and the decisions
+            current = g["current_speed_mm_s"].to_numpy() if simulator else objective.true_speed(
+                g["current_frequency_hz"].to_numpy(), g["current_duty_cycle"].to_numpy())
+            row["mean_current_speed_mm_s"] = float(current.mean())
+            row["frac_accepted"] = float(g["accepted"].astype(float).mean())  # iteration 0: 1 (the start)
+        rows.append(row)
     out = pd.DataFrame(rows)
     if res.groups_ is not None:
         out["n_groups"] = int(np.unique(res.groups_).size)
@@ -295,7 +328,7 @@ def summarise_final(table: pd.DataFrame, metrics, by="label", iteration: int | N
 
 # ============================================================================ drivers for the notebooks
 #: bump when study_cell's numbers would change (invalidates sweep caches)
-STUDY_VERSION = "study-v2"
+STUDY_VERSION = "study-v3"
 
 
 def run_study(configs, seeds, *, n_jobs=1, cache_dir=None, progress="auto", base_seed=None) -> pd.DataFrame:

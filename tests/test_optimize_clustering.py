@@ -125,3 +125,62 @@ def test_stacked_array_input_and_degenerate_sizes():
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(cluster_with_max_group((speed[:1], feature[:1]), max_group=3), [0])
     np.testing.assert_array_equal(cluster_with_max_group((speed[:5], feature[:5]), max_group=1), np.arange(5))
+
+
+# --------------------------------------------------------------- ties, packing, the literal reading
+def test_tied_measurements_give_near_the_fewest_groups():
+    """Two blocks of 100 identical robots: the plain split peels singletons (182 groups); packed, the
+    grouping needs the minimum of 20, and no group mixes the two blocks."""
+    x = np.r_[np.zeros(100), np.ones(100)]
+    plain = cluster_with_max_group(x, max_group=10, pack=False)
+    packed = cluster_with_max_group(x, max_group=10)
+    assert np.unique(plain).size > 150
+    sizes = np.bincount(packed)
+    assert sizes.size == 20 and sizes.max() <= 10
+    assert all(np.unique(x[packed == g]).size == 1 for g in range(sizes.size))
+    # a coarse sensor (values rounded to 5 levels) stays near ceil(n / max_group) too
+    coarse = np.round(np.random.default_rng(3).normal(size=200), 0)
+    sizes = np.bincount(cluster_with_max_group(coarse, max_group=10))
+    assert sizes.max() <= 10 and sizes.size <= 25 and (sizes == 1).sum() <= 3
+
+
+def test_explicit_cut_is_kept_when_packing():
+    speed, feature = _data(60, seed=2)
+    labels = cluster_with_max_group((speed, feature), 1.0, 1.0, max_group=60, n_clusters=4)
+    assert np.unique(labels).size == 4  # nothing to split: the caller's four clusters stay four
+
+
+@pytest.mark.parametrize("linkage", ["ward", "average", "complete", "single"])
+def test_literal_join_respects_max_group_and_is_maximal(linkage):
+    speed, feature = _data(80, seed=4)
+    labels = cluster_with_max_group((speed, feature), 1.0, 1.0, max_group=7, linkage=linkage, method="join")
+    sizes = np.bincount(labels)
+    assert sizes.max() <= 7 and sizes.sum() == 80
+    # maximal: no two groups could still be joined within the limit
+    s = np.sort(sizes)
+    assert s[0] + s[1] > 7
+    x = np.r_[np.zeros(30), np.ones(30)]
+    tied = cluster_with_max_group(x, max_group=10, method="join", linkage=linkage)
+    assert np.bincount(tied).size == 6 and all(np.unique(x[tied == g]).size == 1 for g in range(6))
+
+
+def test_literal_join_follows_the_ward_tree_while_no_limit_bites():
+    speed, feature = _data(30, seed=6)
+    a = cluster_with_max_group((speed, feature), 1.0, 1.0, max_group=30, method="join")
+    assert np.unique(a).size == 1  # everything joins into one group when the limit allows it
+    from sklearn.cluster import AgglomerativeClustering
+
+    _, coords = weighted_coordinates((speed, feature))
+    # with a limit of 2 the literal reading pairs mutual nearest neighbours first, like Ward's first merges
+    b = cluster_with_max_group((speed, feature), 1.0, 1.0, max_group=2, method="join")
+    first = AgglomerativeClustering(n_clusters=29, linkage="ward").fit(coords).labels_
+    pair = [g for g in np.unique(first) if (first == g).sum() == 2][0]
+    members = np.flatnonzero(first == pair)
+    assert b[members[0]] == b[members[1]]
+
+
+def test_rank_normalisation():
+    normalized, _ = weighted_coordinates((np.array([5.0, 1.0, 1.0, 100.0]), np.array([0.0, 1.0, 2.0, 3.0])),
+                                         normalize="rank")
+    np.testing.assert_allclose(normalized[:, 0], [2 / 3, 1 / 6, 1 / 6, 1.0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(normalized[:, 1], [0, 1 / 3, 2 / 3, 1])

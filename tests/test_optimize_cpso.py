@@ -156,3 +156,42 @@ def test_cluster_plot():
     assert offsets.shape == (10, 2)
     np.testing.assert_allclose(offsets[:, 1], res.clustering_["speed_norm"])
     assert "speed" in ax.get_ylabel().lower() and "feature" in ax.get_xlabel().lower()
+
+
+# --------------------------------------------------------------- controls of the CPSO claim
+def test_random_groups_keep_the_cluster_sizes_and_swarm_grouping_is_one_group():
+    swarm = TwoFamilySwarm(60, np.random.default_rng(0))
+    x0 = initial_positions(SearchSpace(), 60, np.random.default_rng(1))
+    clus = ClusteredParticleSwarm().run(swarm, 3, rng=np.random.default_rng(2), init=x0)
+    rand = ClusteredParticleSwarm(grouping="random").run(swarm, 3, rng=np.random.default_rng(2), init=x0)
+    one = ClusteredParticleSwarm(grouping="swarm").run(swarm, 3, rng=np.random.default_rng(2), init=x0)
+    assert sorted(np.bincount(rand.groups_)) == sorted(np.bincount(clus.groups_))
+    assert not np.array_equal(canonical_labels(rand.groups_), clus.groups_)
+    # random groups mix the two families (robot i is in family i % 2) far more than the clustering does
+    fam = np.arange(60) % 2
+
+    def purity(labels):
+        return np.mean([max(np.mean(fam[labels == g]), 1 - np.mean(fam[labels == g])) for g in np.unique(labels)])
+
+    assert purity(clus.groups_) > purity(rand.groups_) + 0.1
+    assert np.all(one.groups_ == 0)
+    # the history records the groups actually used
+    h = rand.history[rand.history.iteration == 0].sort_values("robot")
+    np.testing.assert_array_equal(h["group"].to_numpy(), rand.groups_)
+
+
+def test_swarm_grouping_is_pso_with_a_second_attraction_to_the_swarm_best():
+    space = SearchSpace()
+    swarm = TwoFamilySwarm(6, np.random.default_rng(0))
+    x0 = initial_positions(space, 6, np.random.default_rng(1))
+    res = ClusteredParticleSwarm(grouping="swarm").run(swarm, 2, rng=np.random.default_rng(9), init=x0)
+    u0 = space.to_unit(x0)
+    v0 = swarm.evaluate(x0[:, 0], x0[:, 1]).speed_mm_s
+    g = u0[np.argmax(v0)]
+    rng = np.random.default_rng(9)
+    r1, _r2, r3 = rng.random((6, 2)), rng.random((6, 2)), rng.random((6, 2))
+    u1, _ = space.enforce_unit(u0 + 0.4 * r1 * (g - u0) + 0.8 * r3 * (g - u0))
+    h1 = res.history[res.history.iteration == 1].sort_values("robot")
+    np.testing.assert_allclose(h1[["frequency_hz", "duty_cycle"]].to_numpy(), space.from_unit(u1), rtol=1e-12)
+    with pytest.raises(ValueError, match="grouping"):
+        ClusteredParticleSwarm(grouping="kmeans")

@@ -193,3 +193,20 @@ def test_trajectory_and_mean_plots_return_labelled_axes():
     np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), a.mean_speed_per_iteration().to_numpy())
     with pytest.raises(ValueError, match="kind"):
         a.plot(kind="nope")
+
+
+def test_scalar_rand_reading_draws_one_factor_per_robot_and_term():
+    """rand="scalar": the paper's rand(1) as one draw per robot and term, shared by both dimensions."""
+    space = SearchSpace()
+    sphere = Sphere(4, center=(0.5, 0.5))
+    x0 = space.from_unit(np.array([[0.3, 0.4], [0.6, 0.55], [0.45, 0.7], [0.52, 0.48]]))
+    res = ParticleSwarm(rand="scalar").run(sphere, 2, rng=np.random.default_rng(42), init=x0)
+    rng = np.random.default_rng(42)
+    u0 = space.to_unit(x0)
+    g = u0[np.argmax(-np.sum((u0 - 0.5) ** 2, axis=1))]
+    r1, _r2 = rng.random((4, 1)), rng.random((4, 1))
+    u1 = u0 + 0.4 * r1 * (g - u0)
+    h1 = res.history[res.history.iteration == 1].sort_values("robot")
+    np.testing.assert_allclose(h1[["frequency_hz", "duty_cycle"]].to_numpy(), space.from_unit(u1), rtol=1e-12)
+    with pytest.raises(ValueError, match="rand"):
+        ParticleSwarm(rand="vector")

@@ -9,7 +9,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from hexlib.optimize import BumpSwarm, ParticleSwarm, SearchSpace, SimulatedAnnealing  # noqa: E402
+from hexlib.optimize import BumpSwarm, ParticleSwarm, SearchSpace, SimulatedAnnealing, Sphere  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -129,3 +129,20 @@ def test_sa_trace_plot_against_pso():
     assert "mm/s" in ax.get_ylabel()
     with pytest.raises(ValueError, match="SimulatedAnnealing"):
         pso.plot(kind="sa")
+
+
+def test_uniform_proposal_ignores_the_current_state():
+    """proposal="uniform" (the literal "random within range"): proposals cover the whole box uniformly."""
+    from scipy import stats
+
+    sphere = Sphere(50, center=(0.5, 0.5))
+    res = SimulatedAnnealing(proposal="uniform").run(sphere, 40, rng=np.random.default_rng(5))
+    h = res.history[res.history.iteration > 0]
+    u = SearchSpace().to_unit(h[["frequency_hz", "duty_cycle"]].to_numpy())
+    for j in range(2):
+        assert stats.kstest(u[:, j], "uniform").pvalue > 1e-3
+    local = SimulatedAnnealing().run(sphere, 40, rng=np.random.default_rng(5)).history
+    step = np.abs(np.diff(SearchSpace().to_unit(local[local.robot == 0][["frequency_hz", "duty_cycle"]].to_numpy()), axis=0))
+    assert np.median(step) < 0.1  # the default proposal stays local
+    with pytest.raises(ValueError, match="proposal"):
+        SimulatedAnnealing(proposal="global")

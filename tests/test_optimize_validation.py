@@ -187,7 +187,7 @@ def test_clustering_input_validation():
     with pytest.raises(ValueError, match="feature must have shape"):
         cluster_with_max_group((speed, np.ones(4)))
     with pytest.raises(ValueError, match="normalize"):
-        cluster_with_max_group(speed, normalize="rank")
+        cluster_with_max_group(speed, normalize="robust")
 
 
 def test_progress_flag():

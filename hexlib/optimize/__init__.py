@@ -16,6 +16,7 @@ All return a :class:`SwarmOptimizationResult`. The simulator is only imported wh
 """
 
 from .annealing import SimulatedAnnealing
+from .bayes import BayesianSearch
 from .clustering import canonical_labels, cluster_with_max_group, weighted_coordinates
 from .cpso import ClusteredParticleSwarm
 from .individual import IndividualAlgorithm
@@ -28,6 +29,7 @@ from .space import SearchSpace, initial_positions
 from .synthetic import BumpSwarm, Sphere, TwoFamilySwarm
 
 __all__ = [
+    "BayesianSearch",
     "BumpSwarm",
     "ClusteredParticleSwarm",
     "Evaluation",

@@ -7,6 +7,10 @@ faster or, otherwise, with the Metropolis probability of eq. (4)::
 
     P = exp((v(d') - v(d)) / T)
 
+Proposal (``proposal``). ``"local"`` (default) is the small Gaussian move above, its size
+``step_size`` fixed in advance; ``"uniform"`` is the paper's literal "random within range": a
+proposal drawn uniformly over the whole search space, independent of the current state.
+
 Temperature units: speed differences are in mm/s, so ``T`` is in mm/s; the paper's
 defaults are ``T_i = 1``, ``T_f = 0.01`` and cooling factor ``0.9``.
 
@@ -39,7 +43,9 @@ import numpy as np
 from ._validation import check_choice, check_int, check_real
 from .base import BaseSwarmOptimizer, check_space, update_personal_best
 
-__all__ = ["SimulatedAnnealing"]
+__all__ = ["SimulatedAnnealing", "PROPOSALS"]
+
+PROPOSALS = ("local", "uniform")
 
 
 class SimulatedAnnealing(BaseSwarmOptimizer):
@@ -61,6 +67,8 @@ class SimulatedAnnealing(BaseSwarmOptimizer):
         parameter's range); default 0.05.
     schedule : {"per_step", "on_accept"}
         When the temperature is cooled (see module docstring).
+    proposal : {"local", "uniform"}
+        Gaussian step around the current state, or uniform over the range (module docstring).
     space : SearchSpace, optional
     """
 
@@ -80,6 +88,7 @@ class SimulatedAnnealing(BaseSwarmOptimizer):
         step_size=0.05,
         schedule="per_step",
         space=None,
+        proposal="local",
     ):
         self.t_initial = check_real(t_initial, "t_initial", low=0.0, low_open=True)
         self.t_final = check_real(t_final, "t_final", low=0.0, high=self.t_initial, low_open=True)
@@ -88,6 +97,7 @@ class SimulatedAnnealing(BaseSwarmOptimizer):
         self.step_size = check_real(step_size, "step_size", low=0.0, low_open=True)
         self.schedule = check_choice(schedule, "schedule", ("per_step", "on_accept"))
         self.space = check_space(space)
+        self.proposal = check_choice(proposal, "proposal", PROPOSALS)
 
     def _default_n_iterations(self):
         return self.n_steps
@@ -118,7 +128,10 @@ class SimulatedAnnealing(BaseSwarmOptimizer):
         bar.update()
         for k in range(1, n_iterations):
             u = space.to_unit(x)
-            u_try = u + np.where(active, self.step_size * rng.standard_normal((n, 2)), 0.0)
+            if self.proposal == "local":
+                u_try = u + np.where(active, self.step_size * rng.standard_normal((n, 2)), 0.0)
+            else:
+                u_try = np.where(active, rng.random((n, 2)), u)
             u_try, _ = space.enforce_unit(u_try)
             x_try = space.enforce(space.from_unit(u_try))
             v_try = self._evaluate(objective, x_try, rng).speed_mm_s

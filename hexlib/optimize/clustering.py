@@ -12,8 +12,9 @@ eq. 6). A feature with ``k`` columns contributes ``w_ss * sum_c (dp_c)^2``.
 
 Normalisation. Each column (speed and every feature column) is normalised across the
 swarm *at clustering time*; default ``"minmax"`` maps it onto [0, 1] (a constant
-column becomes 0); ``"zscore"`` (zero mean, unit standard deviation) and ``"none"``
-are options.
+column becomes 0; one fast outlier squeezes every other robot into a narrow band);
+``"zscore"`` (zero mean, unit standard deviation), ``"rank"`` (average ranks mapped onto
+[0, 1], robust to outliers) and ``"none"`` are options.
 
 Number of clusters. By default (``n_clusters="auto"``) the tree is first cut into
 ``ceil(n / max_group)`` clusters, the fewest that could respect the size limit;
@@ -26,8 +27,24 @@ of the cut above, every cluster (tree node) holding more than ``max_group`` robo
 replaced by its two children, repeatedly, until every group fits. The result is the
 set of largest subtrees of the cut's clusters with at most ``max_group`` members: a
 valid cut of the same dendrogram, hence a partition of all robots that only refines
-the unconstrained clustering. When ``max_group >= n`` nothing is split and the labels
+the unconstrained clustering (before packing, below). When ``max_group >= n`` nothing is split and the labels
 are those of plain scikit-learn.
+
+Packing (``pack=True``, default). A chain-shaped tree - tied or nearly tied measurements, a
+coarse or binary sensor, a converged swarm - is split one robot at a time, so ``n`` tied robots
+would give ``n - max_group`` singletons. After the split, the fragments of every split node are
+therefore packed again: taken in the leaf order of the full tree (so neighbours in the tree stay
+together), consecutive fragments are joined while the joined group holds at most ``max_group``
+robots. With ``n_clusters="auto"`` the cut only serves to reach the fewest groups, so packing runs
+over all fragments and may join neighbouring clusters of the cut (the result then no longer only
+refines it); with an explicit ``n_clusters`` or ``distance_threshold`` the cut is kept and only
+the fragments of each split cluster are packed.
+``pack=False`` gives the plain split.
+
+Literal reading (``method="join"``). Start from singletons and repeatedly join the closest pair
+of robots or groups (distance of ``linkage``, Lance-Williams update), refusing any join that
+would exceed ``max_group``, until no allowed join is left (ties: the lowest pair of indices).
+``method="tree_split"`` (default) is the cut-and-split of the scikit-learn tree above.
 
 Labels are canonical: groups are numbered 0, 1, ... in order of their lowest robot
 index, so they do not depend on sklearn's internal numbering.
@@ -42,10 +59,12 @@ import numpy as np
 
 from ._validation import check_choice, check_int, check_real
 
-__all__ = ["cluster_with_max_group", "weighted_coordinates", "canonical_labels", "Clustering"]
+__all__ = ["cluster_with_max_group", "weighted_coordinates", "canonical_labels", "Clustering", "LINKAGES",
+           "NORMALIZATIONS", "METHODS"]
 
 LINKAGES = ("ward", "complete", "average", "single")
-NORMALIZATIONS = ("minmax", "zscore", "none")
+NORMALIZATIONS = ("minmax", "zscore", "rank", "none")
+METHODS = ("tree_split", "join")
 
 
 @dataclass(frozen=True)
@@ -78,6 +97,11 @@ def canonical_labels(labels) -> np.ndarray:
 def _normalize(col, how):
     if how == "none":
         return col.astype(float)
+    if how == "rank":
+        from scipy.stats import rankdata
+
+        r = rankdata(col)  # ties share their average rank
+        return (r - 1.0) / (col.size - 1) if col.size > 1 and np.ptp(col) > 0 else np.zeros_like(col, dtype=float)
     if how == "minmax":
         span = col.max() - col.min()
         return (col - col.min()) / span if span > 0 else np.zeros_like(col, dtype=float)
@@ -141,6 +165,8 @@ def cluster_with_max_group(
     n_clusters="auto",
     distance_threshold=None,
     normalize="minmax",
+    method="tree_split",
+    pack=True,
     return_details=False,
 ):
     """Cluster robots on (speed, feature) with eq. (6) and at most ``max_group`` per group.
@@ -160,7 +186,11 @@ def cluster_with_max_group(
         None/"auto" when ``distance_threshold`` is given.
     distance_threshold : float or None
         Alternative cut (sklearn semantics).
-    normalize : {"minmax", "zscore", "none"}
+    normalize : {"minmax", "zscore", "rank", "none"}
+    method : {"tree_split", "join"}
+        Cut-and-split of the full tree (default) or the literal greedy join (module docstring).
+    pack : bool
+        Re-pack the fragments of split nodes (``method="tree_split"`` only; module docstring).
     return_details : bool
         Return a :class:`Clustering` instead of the labels.
 
@@ -172,8 +202,17 @@ def cluster_with_max_group(
 
     max_group = check_int(max_group, "max_group", low=1)
     check_choice(linkage, "linkage", LINKAGES)
+    check_choice(method, "method", METHODS)
+    if not isinstance(pack, (bool, np.bool_)):
+        raise ValueError(f"pack must be True or False; got {pack!r}")
     normalized, coords = weighted_coordinates(X, w_speed, w_sensing, normalize)
     n = coords.shape[0]
+    if method == "join":
+        labels = canonical_labels(_greedy_join(coords, max_group, linkage))
+        if return_details:
+            return Clustering(labels, normalized, coords, int(labels.max()) + 1, np.empty((0, 2), dtype=np.int64))
+        return labels
+    auto_cut = False
     if distance_threshold is not None:
         distance_threshold = check_real(distance_threshold, "distance_threshold", low=0.0)
         if n_clusters not in (None, "auto"):
@@ -181,6 +220,7 @@ def cluster_with_max_group(
         n_clusters = None
     elif n_clusters is None or n_clusters == "auto":
         n_clusters = max(1, math.ceil(n / max_group))
+        auto_cut = True
     else:
         n_clusters = check_int(n_clusters, "n_clusters", low=1)
         n_clusters = min(n_clusters, n)
@@ -213,23 +253,68 @@ def cluster_with_max_group(
     roots = [node for node in range(last) if parent[node] == -1 or parent[node] >= last]
 
     # top-down: split every node bigger than max_group into its two children
-    final, stack = [], list(roots)
+    fragments, stack = [], list(roots)
     while stack:
         node = stack.pop()
         if size[node] > max_group:
             stack.extend(children[node - n])
         else:
-            final.append(node)
-
+            fragments.append(node)
+    if pack and auto_cut:
+        # the cut was only a device for the fewest groups: pack over all fragments in the leaf order of
+        # the full tree, so that consecutive ones are tree neighbours (a tie-split chain leaves
+        # singletons both inside split nodes and as roots of the cut)
+        position = np.empty(n, dtype=np.int64)
+        position[_leaves_in_order(2 * n - 2, children, n, coords)] = np.arange(n)
+        fragments.sort(key=lambda node: position[_leaves(node, children, n)].min())
+        groups = _pack(fragments, size, max_group)
+    elif pack:
+        # a cut the caller asked for is kept: pack only the fragments of each split root
+        groups = []
+        for root in roots:
+            leaves = set(_leaves(root, children, n).tolist())
+            own = [f for f in fragments if int(_leaves(f, children, n)[0]) in leaves]
+            if len(own) == 1:
+                groups.append(own)
+                continue
+            position = {leaf: i for i, leaf in enumerate(_leaves_in_order(root, children, n, coords).tolist())}
+            own.sort(key=lambda node: min(position[leaf] for leaf in _leaves(node, children, n).tolist()))
+            groups.extend(_pack(own, size, max_group))
+    else:
+        groups = [[f] for f in fragments]
     raw = np.empty(n, dtype=np.int64)
-    for gid, node in enumerate(final):
-        raw[_leaves(node, children, n)] = gid
+    for gid, members in enumerate(groups):
+        for node in members:
+            raw[_leaves(node, children, n)] = gid
     labels = canonical_labels(raw)
     if max_group >= n and not np.array_equal(labels, canonical_labels(model.labels_)):
         raise RuntimeError("internal error: tree cut disagrees with scikit-learn labels")
     if return_details:
         return Clustering(labels, normalized, coords, c0, children)
     return labels
+
+
+def _leaves_in_order(node, children, n, coords):
+    """Leaves under ``node`` in a canonical dendrogram order: at every merge the child whose leaves have
+    the smaller mean coordinates (speed first) comes first, so the order depends on the data, not on
+    the row order (scikit-learn's left/right is arbitrary)."""
+    total = np.zeros((2 * n - 1, coords.shape[1]))
+    count = np.ones(2 * n - 1)
+    total[:n] = coords
+    for i, (a, b) in enumerate(children):
+        total[n + i] = total[a] + total[b]
+        count[n + i] = count[a] + count[b]
+    mean = total / count[:, None]
+    out, stack = [], [node]
+    while stack:
+        m = stack.pop()
+        if m < n:
+            out.append(m)
+        else:
+            a, b = children[m - n]
+            first, second = (a, b) if tuple(mean[a]) <= tuple(mean[b]) else (b, a)
+            stack.extend((second, first))
+    return np.array(out, dtype=np.int64)
 
 
 def _leaves(node, children, n):
@@ -241,3 +326,59 @@ def _leaves(node, children, n):
         else:
             stack.extend(children[m - n])
     return np.array(out, dtype=np.int64)
+
+
+def _pack(fragments, size, max_group):
+    """Join consecutive fragments (leaf order) while the joined group holds <= max_group robots."""
+    groups, current, filled = [], [], 0
+    for node in fragments:
+        if current and filled + size[node] > max_group:
+            groups.append(current)
+            current, filled = [], 0
+        current.append(node)
+        filled += int(size[node])
+    if current:
+        groups.append(current)
+    return groups
+
+
+def _greedy_join(coords, max_group, linkage):
+    """Literal agglomeration: join the closest pair whose union has <= max_group robots, until none is left.
+
+    Distances between groups follow ``linkage`` through the Lance-Williams update (Ward on squared
+    Euclidean distances, so its joins are those of scikit-learn's Ward tree while no size limit bites).
+    """
+    from scipy.spatial.distance import pdist, squareform
+
+    n = coords.shape[0]
+    d = squareform(pdist(coords, "sqeuclidean" if linkage == "ward" else "euclidean"))
+    np.fill_diagonal(d, np.inf)
+    size = np.ones(n, dtype=np.int64)
+    alive = np.ones(n, dtype=bool)
+    label = np.arange(n)
+    while True:
+        allowed = alive[:, None] & alive[None, :] & (size[:, None] + size[None, :] <= max_group)
+        masked = np.where(allowed, d, np.inf)
+        flat = int(np.argmin(masked))  # first minimum in row-major order: lowest pair on ties
+        i, j = divmod(flat, n)
+        if not np.isfinite(masked[i, j]):
+            break
+        i, j = min(i, j), max(i, j)
+        ni, nj, nk = size[i], size[j], size
+        if linkage == "single":
+            new = np.minimum(d[i], d[j])
+        elif linkage == "complete":
+            new = np.maximum(d[i], d[j])
+        elif linkage == "average":
+            new = (ni * d[i] + nj * d[j]) / (ni + nj)
+        else:  # ward
+            new = ((ni + nk) * d[i] + (nj + nk) * d[j] - nk * d[i, j]) / (ni + nj + nk)
+        d[i, :] = new
+        d[:, i] = new
+        d[i, i] = np.inf
+        d[j, :] = np.inf
+        d[:, j] = np.inf
+        size[i] += size[j]
+        alive[j] = False
+        label[label == j] = i
+    return label

@@ -17,6 +17,12 @@ Re-clustering (the paper's future-work variant): with ``recluster_every = k`` th
 swarm is clustered again on the measurements of every iteration that is a multiple
 of ``k``; personal bests are kept, group bests are recomputed from the new members.
 
+Controls (``grouping``). ``"cluster"`` (default) groups as above. ``"random"`` keeps the group
+sizes of that clustering but assigns robots to the groups by a random permutation (does the
+*grouping* matter, or only that there are groups?). ``"swarm"`` puts every robot in one group, so
+the group term points at the swarm best: PSO with the same total attraction as CPSO (does the
+gain come from the extra attraction?).
+
 Sensing feature. With a :class:`~hexlib.optimize.objective.SwarmObjective` the
 objective's own feature is used. When ``run`` receives plain ``hexlib`` robots they
 are wrapped with ``feature`` (default: ``"foot_height"`` =
@@ -34,11 +40,13 @@ import numpy as np
 import pandas as pd
 
 from ._validation import check_choice, check_int, check_real
-from .clustering import LINKAGES, NORMALIZATIONS, cluster_with_max_group
+from .clustering import LINKAGES, METHODS, NORMALIZATIONS, cluster_with_max_group
 from .objective import SwarmObjective, as_objective
 from .pso import ParticleSwarm
 
-__all__ = ["ClusteredParticleSwarm"]
+__all__ = ["ClusteredParticleSwarm", "GROUPINGS"]
+
+GROUPINGS = ("cluster", "random", "swarm")
 
 
 class ClusteredParticleSwarm(ParticleSwarm):
@@ -56,8 +64,12 @@ class ClusteredParticleSwarm(ParticleSwarm):
         Maximum robots per group (Table I: 10).
     recluster_every : int >= 1 or None
         Re-cluster every this many iterations; None = only at iteration 0 (paper).
-    linkage, n_clusters, distance_threshold, normalize
+    grouping : {"cluster", "random", "swarm"}
+        The paper's clustering, or one of the two controls (module docstring).
+    linkage, n_clusters, distance_threshold, normalize, method, pack
         Passed to :func:`~hexlib.optimize.clustering.cluster_with_max_group`.
+    rand : {"per_dimension", "scalar"}
+        As for :class:`~hexlib.optimize.pso.ParticleSwarm` (also for the group term's ``r3``).
     feature : None, "foot_height" or callable
         Feature used when ``run`` wraps plain robots (None means "foot_height").
         Must be None when the swarm is already a SwarmObjective (configure the
@@ -81,8 +93,17 @@ class ClusteredParticleSwarm(ParticleSwarm):
         feature=None,
         v_max=None,
         space=None,
+        grouping="cluster",
+        method="tree_split",
+        pack=True,
+        rand="per_dimension",
     ):
-        super().__init__(w_swarm=w_swarm, w_self=w_self, w_inertia=w_inertia, v_max=v_max, space=space)
+        super().__init__(w_swarm=w_swarm, w_self=w_self, w_inertia=w_inertia, v_max=v_max, space=space, rand=rand)
+        self.grouping = check_choice(grouping, "grouping", GROUPINGS)
+        self.method = check_choice(method, "method", METHODS)
+        if not isinstance(pack, (bool, np.bool_)):
+            raise ValueError(f"pack must be True or False; got {pack!r}")
+        self.pack = bool(pack)
         self.w_group = check_real(w_group, "w_group", low=0.0)
         self.w_sp = check_real(w_sp, "w_sp", low=0.0)
         self.w_ss = check_real(w_ss, "w_ss", low=0.0)
@@ -139,9 +160,16 @@ class ClusteredParticleSwarm(ParticleSwarm):
                 n_clusters=self.n_clusters,
                 distance_threshold=self.distance_threshold,
                 normalize=self.normalize,
+                method=self.method,
+                pack=self.pack,
                 return_details=True,
             )
-            state["labels"] = details.labels
+            if self.grouping == "cluster":
+                state["labels"] = details.labels
+            elif self.grouping == "random":  # same group sizes, members by a random permutation
+                state["labels"] = details.labels[state["rng"].permutation(details.labels.shape[0])]
+            else:
+                state["labels"] = np.zeros(details.labels.shape[0], dtype=np.int64)
             feat = np.asarray(ev.feature, dtype=float)
             feat = feat[:, None] if feat.ndim == 1 else feat
             n = ev.speed_mm_s.shape[0]
@@ -157,7 +185,7 @@ class ClusteredParticleSwarm(ParticleSwarm):
             for j in range(feat.shape[1]):
                 suffix = "" if feat.shape[1] == 1 else f"_{j}"
                 rec[f"feature_norm{suffix}"] = details.normalized[:, 1 + j]
-            rec["group"] = details.labels
+            rec["group"] = state["labels"]
             state.setdefault("clusterings", []).append(pd.DataFrame(rec))
         return state["labels"]
 
@@ -167,7 +195,7 @@ class ClusteredParticleSwarm(ParticleSwarm):
         for gid in np.unique(labels):
             members = np.flatnonzero(labels == gid)
             leader[members] = members[int(np.argmax(best_v[members]))]
-        r3 = rng.random(u.shape)
+        r3 = self._random_factor(rng, u.shape[0])
         return self.w_group * r3 * (best_u[leader] - u)
 
     def _finish(self, state):

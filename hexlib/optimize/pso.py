@@ -18,7 +18,8 @@ Choices made here:
   space (each parameter scaled to [0, 1]) so one set of weights fits both
   frequency (Hz) and duty cycle.
 * ``r1``, ``r2`` are independent Uniform[0, 1) draws per robot *and* per dimension,
-  redrawn every iteration.
+  redrawn every iteration (``rand="per_dimension"``, default); the paper's ``rand(1)`` read
+  as one scalar per robot and term, shared by both dimensions, is ``rand="scalar"``.
 * Initial velocities are zero; optional ``v_max`` clamps each velocity component.
 * Bests are "best ever measured" (strict improvement replaces); ties in the global
   best go to the lowest robot index.
@@ -32,10 +33,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_real
+from ._validation import check_choice, check_real
 from .base import BaseSwarmOptimizer, check_space
 
-__all__ = ["ParticleSwarm"]
+__all__ = ["ParticleSwarm", "RAND_MODES"]
+
+RAND_MODES = ("per_dimension", "scalar")
 
 
 class ParticleSwarm(BaseSwarmOptimizer):
@@ -51,15 +54,22 @@ class ParticleSwarm(BaseSwarmOptimizer):
         Weight of the previous velocity (``w_v``).
     v_max : float > 0 or None
         Optional clamp of each velocity component (unit coordinates).
+    rand : {"per_dimension", "scalar"}
+        Random factors drawn per robot and dimension (default) or one per robot and term.
     space : SearchSpace, optional
     """
 
-    def __init__(self, w_swarm=0.4, w_self=0.2, w_inertia=0.1, v_max=None, space=None):
+    def __init__(self, w_swarm=0.4, w_self=0.2, w_inertia=0.1, v_max=None, space=None, rand="per_dimension"):
         self.w_swarm = check_real(w_swarm, "w_swarm", low=0.0)
         self.w_self = check_real(w_self, "w_self", low=0.0)
         self.w_inertia = check_real(w_inertia, "w_inertia", low=0.0)
         self.v_max = None if v_max is None else check_real(v_max, "v_max", low=0.0, low_open=True)
         self.space = check_space(space)
+        self.rand = check_choice(rand, "rand", RAND_MODES)
+
+    def _random_factor(self, rng, n):
+        """r in eq. (5): (n, 2) per-dimension draws or (n, 1) scalars broadcast over both dimensions."""
+        return rng.random((n, 2) if self.rand == "per_dimension" else (n, 1))
 
     # hooks for CPSO (per-run state lives in the ``state`` dict) -------------
     def _needs_feature(self, iteration):
@@ -80,7 +90,7 @@ class ParticleSwarm(BaseSwarmOptimizer):
         space = self.space
         n = objective.n_robots
         active = space.active
-        state = {}
+        state = {"rng": rng}  # CPSO's random-groups control draws its permutation from the run stream
         x = x0
         u = space.to_unit(x)
         vel = np.zeros_like(u)
@@ -92,8 +102,8 @@ class ParticleSwarm(BaseSwarmOptimizer):
         bar.update()
         for k in range(1, n_iterations):
             g = best_u[int(np.argmax(best_v))]
-            r1 = rng.random((n, 2))
-            r2 = rng.random((n, 2))
+            r1 = self._random_factor(rng, n)
+            r2 = self._random_factor(rng, n)
             vel = (
                 self.w_inertia * vel
                 + self.w_swarm * r1 * (g[None, :] - u)
