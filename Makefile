@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv lint reproduce publish test test-slow golden bench lab clean atlas calibration citation
+.PHONY: help venv lint reproduce publish test test-slow golden bench lab clean atlas calibration citation claims
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -168,6 +168,9 @@ lint: $(STAMP) ## ruff check of the library, tests and tools (config in pyprojec
 calibration: $(STAMP) ## Run the pre-registered calibration (data/calibration.toml) -> data/calibration/ (~2 h on 2 cores, resumable)
 	for st in screen refine confirm heldout; do $(BIN)/python -m hexlib.calibration run $$st; done
 	for st in screen refine confirm heldout; do $(BIN)/python -m hexlib.calibration run $$st --amendment 1; done
+
+claims: $(STAMP) ## Simulator-in-the-loop Fig. 10 swarms of the claims (fresh robots) -> data/claims/ (~30 min on 2 cores, resumable)
+	$(BIN)/python -m hexlib.claims simulate
 
 # CITATION.cff is validated with cffconvert, which pins jsonschema < 4 (the notebook stack needs >= 4),
 # so it lives in its own small virtualenv under build/.

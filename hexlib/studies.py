@@ -57,7 +57,7 @@ from .optimize.pso import RAND_MODES
 
 __all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "make_optimizer", "final_values",
            "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE", "run_study",
-           "paired_table", "STUDY_VERSION", "initial_grouping_quality"]
+           "paired_table", "STUDY_VERSION", "initial_grouping_quality", "run_detail", "SLOW_MM_S", "FAST_MM_S"]
 
 ALGORITHMS = ("pso", "cpso", "sa", "random", "individual", "population", "bayes")
 
@@ -156,7 +156,10 @@ def simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     return _scored_run(config, rng, simulator=True)
 
 
-def _scored_run(config, rng, simulator):
+def run_detail(config: dict, rng: np.random.Generator, simulator: bool = False):
+    """The optimiser run behind :func:`study_cell` (or :func:`simulator_cell`): returns
+    ``(result, atlas, robots, objective)`` so per-robot details (acceptances, groups) can be read from
+    exactly the swarm, start and random stream of the cell with the same ``rng``."""
     check_generator(rng)
     config = study_config(**config)
     swarm_rng, init_rng, run_rng = rng.spawn(3)
@@ -183,6 +186,12 @@ def _scored_run(config, rng, simulator):
     space = getattr(optimizer, "space", None) or SearchSpace()
     init = initial_positions(space, objective.n_robots, init_rng)
     res = optimizer.run(objective, config["n_iter"], rng=run_rng, init=init, progress=False)
+    return res, atlas, robots, objective
+
+
+def _scored_run(config, rng, simulator):
+    config = study_config(**config)
+    res, atlas, robots, objective = run_detail(config, rng, simulator)
     h = res.history
     n = objective.n_robots
     oracle = atlas.oracle_speed_mm_s(robots)

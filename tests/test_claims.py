@@ -1,0 +1,150 @@
+"""Judging the claims by the frozen rules of data/claims.toml (hexlib.claims)."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import hexlib.atlas as A
+from hexlib import claims as C
+from hexlib.studies import run_study, study_config
+
+
+def test_claims_file_has_a_rule_for_every_claim_and_the_family_settings():
+    cl = C.load_claims()
+    assert cl["meta"]["family_correction"] == "holm" and cl["meta"]["alpha"] == 0.05
+    for name, c in cl["claims"].items():
+        for key in ("where", "paper", "role", "metric", "data", "rule"):
+            assert c.get(key), (name, key)
+    assert "interpretation" in cl
+
+
+def test_holm_matches_the_step_down_definition():
+    p = [0.01, 0.04, 0.03, 0.005, np.nan]
+    np.testing.assert_allclose(C.holm(p)[:4], [0.03, 0.06, 0.06, 0.02])
+    assert np.isnan(C.holm(p)[4])
+    assert np.all(C.holm([0.5, 0.9]) <= 1.0)
+
+
+def test_settling_iteration():
+    assert C.settling_iteration([0, 1, 2, 3, 3, 3]) == 3
+    assert C.settling_iteration([3, 3, 3]) == 0
+    assert C.settling_iteration([1, 10, 1.04, 1.0], reference=3) == 2
+    assert C.settling_iteration([2.0, 1.0, 1.0, 5.0], reference=2) == 1   # values after the reference ignored
+    with pytest.raises(ValueError, match="finite"):
+        C.settling_iteration([1.0, np.nan])
+
+
+def _row(decide, estimate, p_holm=np.nan, ci_lo=np.nan, ci_hi=np.nan, role="confirmatory"):
+    return SimpleNamespace(decide=decide, estimate=estimate, p_holm=p_holm, ci_lo=ci_lo, ci_hi=ci_hi, role=role)
+
+
+def test_verdict_words_follow_the_rules():
+    v = C._verdict
+    assert v(_row("test>0", 0.2, 0.01, 0.1, 0.3)) == "reproduced"
+    assert v(_row("test>0", -0.2, 1.0, -0.3, -0.1)) == "contradicted"
+    assert v(_row("test>0", 0.05, 0.2, -0.1, 0.2)) == "not shown"
+    assert v(_row("ratio", 0.7, 0.001, 0.6, 0.8)) == "reproduced"
+    assert v(_row("ratio", 0.5, 0.001, 0.4, 0.6)) == "not reproduced"
+    assert v(_row("ratio", 1.2, 0.99, 1.1, 1.3)) == "contradicted"
+    assert v(_row("interval[10,30]", 15)) == "reproduced" and v(_row("interval[10,30]", 9)) == "not reproduced"
+    assert v(_row("max<=15", 16)) == "not reproduced"
+    assert v(_row("spearman<0&final_close:0.05", -0.3, 0.01)) == "reproduced"
+    assert v(_row("spearman<0&final_close:0.20", -0.3, 0.01)) == "not reproduced"
+    assert v(_row("interval(0,0.5]&test>0", 0.1, 0.01, 0.05, 0.15)) == "reproduced"
+    assert v(_row("interval(0,0.5]&test>0", -0.3, 1.0, -0.4, -0.2)) == "contradicted"
+    assert v(_row("report", 1.0, role="calibration target")) == "reported"
+    with pytest.raises(ValueError, match="unknown decision rule"):
+        v(_row("vibes", 1.0))
+
+
+@pytest.fixture
+def syn_pools(tmp_path, monkeypatch):
+    for name, n, d in (("syn", 60, 1.0), ("syn0", 1, 0.0), ("syn05", 30, 0.5), ("syn2", 30, 2.0)):
+        A.save_atlas(A.synthetic_atlas(n, np.random.default_rng(len(name)), pool=name, diversity=d), tmp_path / f"{name}.npz")
+    monkeypatch.setattr(A, "ATLAS_DIR", tmp_path)
+    monkeypatch.setattr(C, "DIVERSITY_POOLS", {0.0: "syn0", 0.5: "syn05", 1.0: "syn", 2.0: "syn2"})
+    monkeypatch.setattr(C, "FIG10_SIZES", (20, 10))
+    monkeypatch.setattr(C, "SIZES", (5, 10, 20))
+    return "syn"
+
+
+def test_every_claim_gets_a_row_and_a_verdict_on_a_synthetic_pool(syn_pools):
+    seeds = range(4)
+    kw = dict(pool=syn_pools, sizes=C.FIG10_SIZES, n_iter=12, progress=False)
+    tables = {
+        "fig10": C.run_block("fig10", seeds, **kw),
+        "controls": C.run_block("controls", seeds, **kw),
+        "sa_pso": C.run_block("sa_pso", seeds, pool=syn_pools, progress=False),
+        "indiv": C.run_block("indiv", seeds, pool=syn_pools, progress=False),
+        "size": C.run_block("size", seeds, pool=syn_pools, sizes=C.SIZES, n_iter=12, progress=False),
+        "diversity": C.run_block("diversity", seeds, pool=syn_pools, n_iter=12, n_robots=10, progress=False),
+        "sa_accept": C.sa_acceptance(dict(algorithm="sa", n_robots=50, n_iter=100, pool=syn_pools, label="sa"),
+                                     seeds),
+    }
+    out = C.judge(tables, rng=np.random.default_rng(0))
+    again = C.judge(tables, rng=np.random.default_rng(0))
+    pd.testing.assert_frame_equal(out, again)
+    cl = C.load_claims()["claims"]
+    assert set(out["claim"]) == set(cl)
+    allowed = {"reproduced", "not reproduced", "contradicted", "not shown", "reported"}
+    assert set(out["verdict"]) <= allowed
+    fam = out["p_holm"].notna()
+    assert fam.sum() >= 8 and np.all(out.loc[fam, "p_holm"] >= out.loc[fam, "p_raw"] - 1e-15)
+    assert out.loc[out["role"] != "confirmatory", "verdict"].eq("reported").all()
+    assert out["ours"].str.len().min() > 5
+
+
+def test_sa_acceptance_matches_the_study_cell(syn_pools):
+    cfg = dict(algorithm="sa", n_robots=12, n_iter=30, pool=syn_pools, label="sa")
+    acc = C.sa_acceptance(cfg, [3])
+    tab = run_study([cfg], [3], progress=False)
+    frac = tab[tab["iteration"] > 0]["frac_accepted"].mean()
+    assert acc["n_accepted"].mean() / 29 == pytest.approx(frac, rel=1e-12)
+    with pytest.raises(ValueError, match="algorithm='sa'"):
+        C.sa_acceptance(dict(cfg, algorithm="pso"), [0])
+
+
+def test_group_sizes_follow_max_group_and_readings(syn_pools):
+    base = dict(algorithm="cpso", n_robots=40, pool=syn_pools, label="c")
+    for extra in ({}, {"cluster_method": "join"}, {"pack": False}, {"normalize": "rank"}):
+        g = C.group_sizes(study_config(**base, **extra), [0, 1])
+        assert g.groupby("seed")["size"].sum().eq(40).all() and g["size"].max() <= 10
+
+
+def test_best_group_weight_picks_the_highest_final_mean():
+    t = pd.DataFrame({"label": ["cpso@w=0.4", "cpso@w=0.8", "cpso@w=0.4", "cpso@w=0.8"], "iteration": [9] * 4,
+                      "seed": [0, 0, 1, 1], "mean_speed_mm_s": [1.0, 2.0, 1.5, 1.9]})
+    assert C.best_group_weight(t) == 0.8
+    with pytest.raises(ValueError, match="w_group"):
+        C.best_group_weight(t.assign(label="pso"))
+
+
+def test_block_configs_are_valid_and_unknown_blocks_are_refused():
+    for block in ("fig10", "controls", "readings", "sa_pso", "indiv", "w_group", "size", "baselines", "diversity"):
+        cfgs = C.block_configs(block)
+        labels = [study_config(**c)["label"] for c in cfgs]
+        assert len(set(labels)) == len(labels), block
+    assert any("w=2.4" in c["label"] for c in C.block_configs("w_group"))
+    assert len(C.block_configs("controls", w_group=1.6, tag=" (w 1.6)")) == 10
+    with pytest.raises(ValueError, match="valid blocks"):
+        C.block_configs("fig11")
+
+
+def test_fresh_simulator_cell_is_seeded_and_the_committed_table_is_checked(tmp_path):
+    cfg = dict(algorithm="cpso", n_robots=3, n_iter=2)
+    a = C.fresh_simulator_cell(cfg, np.random.default_rng(1))
+    b = C.fresh_simulator_cell(cfg, np.random.default_rng(1))
+    pd.testing.assert_frame_equal(a, b)
+    assert list(a["iteration"]) == [0, 1] and np.all(np.isfinite(a["mean_speed_mm_s"]))
+    with pytest.raises(ValueError, match="algorithm"):
+        C.fresh_simulator_cell(dict(cfg, algorithm="sa"), np.random.default_rng(1))
+    with pytest.raises(FileNotFoundError, match="python -m hexlib.claims simulate"):
+        C.load_simulator_table(tmp_path)
+    a.to_csv(tmp_path / "fig10_simulator.csv", index=False)
+    (tmp_path / "fig10_simulator_digest.txt").write_text("0" * 64 + "\n")
+    with pytest.raises(C.StaleClaimsError, match="python -m hexlib.claims simulate"):
+        C.load_simulator_table(tmp_path)
+    (tmp_path / "fig10_simulator_digest.txt").write_text(C.simulator_digest() + "\n")
+    assert len(C.load_simulator_table(tmp_path)) == 2
