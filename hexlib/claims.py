@@ -35,7 +35,8 @@ from .params import DATA_DIR
 
 __all__ = ["CLAIMS_FILE", "SEEDS", "SIZES", "W_GROUPS", "DIVERSITY_POOLS", "load_claims", "block_configs",
            "run_block", "fresh_simulator_cell", "simulator_digest", "load_simulator_table", "sa_acceptance",
-           "group_sizes", "settling_iteration", "holm", "best_group_weight", "judge", "StaleClaimsError"]
+           "group_sizes", "settling_iteration", "holm", "best_group_weight", "judge", "StaleClaimsError", "differences",
+           "curves", "size_summary", "final_summary", "sa_pso_ratios"]
 
 CLAIMS_FILE = DATA_DIR / "claims.toml"
 CLAIMS_DIR = DATA_DIR / "claims"
@@ -333,13 +334,82 @@ def best_group_weight(table: pd.DataFrame) -> float:
     return float(means.idxmax().split("=")[1])
 
 
+def differences(table: pd.DataFrame, pairs, iteration: int | None = None, metric: str = "mean_speed_mm_s"
+                ) -> pd.DataFrame:
+    """Paired ``b - a`` per pair ``(a, b)`` of labels at ``iteration`` (default: the last): mean, 95 % t CI,
+    one-sided p for ``b > a`` (exploratory rows: no correction), relative difference, seeds."""
+    it = int(table["iteration"].max()) if iteration is None else int(iteration)
+    rows = []
+    for a, b in pairs:
+        r = _paired(table, a, b, it, metric)
+        rows.append(dict(a=a, b=b, iteration=it, metric=metric, mean_a=r["mean_a"], mean_b=r["mean_b"],
+                         diff=r["estimate"], ci_lo=r["ci_lo"], ci_hi=r["ci_hi"], p_one_sided=r["p_raw"],
+                         rel_diff=r["estimate"] / r["mean_a"] if r["mean_a"] else np.nan, seeds=r["n"]))
+    return pd.DataFrame(rows)
+
+
+def sa_pso_ratios(table: pd.DataFrame, pairs) -> pd.DataFrame:
+    """Per pair ``(pso_label, sa_label)``: per swarm, PSO's swarm-mean current speed at its last iteration
+    over SA's swarm-mean current-state speed at its last; mean ratio with a 95 % t CI."""
+    rows = []
+    for p, s in pairs:
+        lp = int(table.loc[table["label"] == p, "iteration"].max())
+        ls = int(table.loc[table["label"] == s, "iteration"].max())
+        r = (_at(table, p, lp) / _at(table, s, ls, "mean_current_speed_mm_s")).dropna()
+        m, lo, hi = _t(r)
+        rows.append(dict(pso=p, sa=s, pso_trials=lp + 1, sa_trials=ls + 1, ratio=m, ci_lo=lo, ci_hi=hi, seeds=len(r)))
+    return pd.DataFrame(rows)
+
+
+def curves(table: pd.DataFrame, metric: str = "mean_speed_mm_s") -> pd.DataFrame:
+    """Seed-mean curve of every label with its 95 % t band (label, iteration, mean, lo, hi, seeds)."""
+    rows = []
+    for (label, it), g in table.groupby(["label", "iteration"], sort=False):
+        m, lo, hi = _t(g[metric].to_numpy())
+        rows.append(dict(label=label, iteration=int(it), mean=m, lo=lo, hi=hi, seeds=int(g["seed"].nunique())))
+    return pd.DataFrame(rows)
+
+
+def size_summary(table: pd.DataFrame, algorithms=("pso", "cpso")) -> pd.DataFrame:
+    """Per swarm size and algorithm: settling iteration of each swarm's own curve (median, mean, 95 % CI)
+    and the final swarm-mean speed (mean, 95 % CI)."""
+    rows = []
+    for alg in algorithms:
+        for label in [lab for lab in table["label"].unique() if lab.startswith(f"{alg}@")]:
+            n = int(label.split("@")[1])
+            cur = _curve(table, label)
+            settle = np.array([settling_iteration(cur[s].to_numpy()) for s in cur.columns], float)
+            final = cur.iloc[-1].to_numpy()
+            sm, slo, shi = _t(settle)
+            fm, flo, fhi = _t(final)
+            rows.append(dict(algorithm=alg, n_robots=n, seeds=cur.shape[1], settling_median=float(np.median(settle)),
+                             settling_mean=sm, settling_lo=slo, settling_hi=shi, final_mm_s=fm, final_lo=flo,
+                             final_hi=fhi))
+    return pd.DataFrame(rows).sort_values(["algorithm", "n_robots"]).reset_index(drop=True)
+
+
+def final_summary(table: pd.DataFrame, metrics=("mean_speed_mm_s", "mean_deployed_mm_s", "frac_oracle")) -> pd.DataFrame:
+    """Mean and 95 % t CI over seeds of each metric at each label's last iteration."""
+    rows = []
+    for label, g in table.groupby("label", sort=False):
+        last = g[g["iteration"] == g["iteration"].max()]
+        row = dict(label=label, seeds=int(last["seed"].nunique()), trials_per_robot=int(last["iteration"].max()) + 1)
+        for m in metrics:
+            if m in last:
+                row[m], row[f"{m}_lo"], row[f"{m}_hi"] = _t(last[m].to_numpy())
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 # ------------------------------------------------------------------------------------------- verdicts
-def judge(tables: dict, *, rng: np.random.Generator, claims: dict | None = None) -> pd.DataFrame:
+def judge(tables: dict, *, rng: np.random.Generator, claims: dict | None = None, sizes=None) -> pd.DataFrame:
     """One row per claim (and per size where a claim is judged at two), by the frozen rules.
 
     ``tables``: ``fig10``, ``controls``, ``sa_pso``, ``sa_accept`` (per robot, :func:`sa_acceptance`),
     ``indiv``, ``size``, ``diversity`` (study tables); ``simulator`` (optional, :func:`load_simulator_table`);
-    ``overlap``: {block: mean overlap} (optional). ``rng`` drives the bootstrap intervals.
+    ``overlap``: {block: mean overlap} (optional). ``rng`` drives the bootstrap intervals. A claim whose
+    table is absent gets no row (a sensitivity run may hold a subset); ``sizes``: the Fig. 10 swarm sizes
+    present (default :data:`FIG10_SIZES`).
     """
     check_generator(rng)
     claims = (claims or load_claims())["claims"]
@@ -352,112 +422,18 @@ def judge(tables: dict, *, rng: np.random.Generator, claims: dict | None = None)
                          rule=c["rule"], ours=ours, estimate=estimate, ci_lo=lo, ci_hi=hi, p_raw=p_raw,
                          decide=decide, overlap=overlap.get(data_key, np.nan), note=note))
 
-    fig, ctl = tables["fig10"], tables["controls"]
-    both = pd.concat([fig, ctl], ignore_index=True)
-
-    # calibration target, reported only
-    for n in FIG10_SIZES:
-        m, lo, hi = _t(_at(fig, f"pso@{n}", 10))
-        add("pso_level_200", n, f"{m:.2f} [{lo:.2f}, {hi:.2f}] mm/s (tabulated)", m, lo, hi, np.nan, "report",
-            f"fig10@{n}")
-    sim = tables.get("simulator")
-    if sim is not None:
-        m, lo, hi = _t(_at(sim, "pso@200 simulator", 10))
-        add("pso_level_200", "200 simulator", f"{m:.2f} [{lo:.2f}, {hi:.2f}] mm/s (simulator, fresh robots)", m, lo,
-            hi, np.nan, "report", "simulator")
-
-    last = int(fig["iteration"].max())
-    for n in FIG10_SIZES:
-        r = _paired(fig, f"pso@{n}", f"cpso@{n}", last)
-        add("cpso_gain_fig10", n, f"CPSO - PSO {r['estimate']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}] mm/s "
-            f"({r['mean_b']:.2f} vs {r['mean_a']:.2f}; {100 * r['estimate'] / r['mean_a']:+.1f} %)",
-            r["estimate"], r["ci_lo"], r["ci_hi"], r["p_raw"], "test>0", f"fig10@{n}")
-    if sim is not None:
-        r = _paired(sim, "pso@200 simulator", "cpso@200 simulator", int(sim["iteration"].max()))
-        add("cpso_gain_fig10", "200 simulator", f"CPSO - PSO {r['estimate']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]"
-            f" mm/s on {r['n']} simulator swarms (exploratory check)", r["estimate"], r["ci_lo"], r["ci_hi"], np.nan,
-            "report", "simulator")
-
-    for n in FIG10_SIZES:
-        for ctrl in ("random", "one group"):
-            r = _paired(both, f"cpso[{ctrl}]@{n}", f"cpso@{n}", last)
-            add("cpso_sensing_helps", f"{n} vs {ctrl}", f"CPSO - CPSO[{ctrl}] {r['estimate']:+.3f} "
-                f"[{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}] mm/s", r["estimate"], r["ci_lo"], r["ci_hi"], r["p_raw"],
-                "test>0", f"fig10@{n}")
-
-    sp = tables["sa_pso"]
-    ratio = (_at(sp, "pso", 19) / _at(sp, "sa", 99, "mean_current_speed_mm_s")).dropna()
-    m, lo, hi = _t(ratio)
-    p = float(stats.ttest_1samp(ratio, 1.0, alternative="less").pvalue)
-    add("pso_vs_sa", 50, f"PSO / SA {m:.2f} [{lo:.2f}, {hi:.2f}]", m, lo, hi, p, "ratio", "sa_pso")
-
-    acc = tables["sa_accept"]
-    acc = acc[acc["label"] == "sa"]
-    counts = acc["n_accepted"].to_numpy()
-    med = float(np.median(counts))
-    lo, hi = _bootstrap(counts.size, lambda i: np.median(counts[i]), rng)
-    add("sa_acceptance", 50, f"median {med:g} of {int(acc['n_proposals'].iloc[0])} (range {acc['n_accepted'].min()}-"
-        f"{acc['n_accepted'].max()}, {len(acc)} robots)", med, lo, hi, np.nan, "interval[10,30]", "sa_pso")
-
-    pso_curves = _curve(sp, "pso").to_numpy().T  # seeds x iterations
-    st = settling_iteration(pso_curves.mean(axis=0), 19)
-    lo, hi = _bootstrap(pso_curves.shape[0], lambda i: settling_iteration(pso_curves[i].mean(axis=0), 19), rng)
-    add("pso_settling_50", 50, f"iteration {st} [{lo:.0f}, {hi:.0f}]", st, lo, hi, np.nan, "interval[3,9]", "sa_pso")
-
-    flat = {}
-    for n in FIG10_SIZES:
-        for alg in ("pso", "cpso"):
-            cur = _curve(fig, f"{alg}@{n}").to_numpy().T
-            s = settling_iteration(cur.mean(axis=0), last)
-            b = _bootstrap(cur.shape[0], lambda i, cur=cur: settling_iteration(cur[i].mean(axis=0), last), rng)
-            flat[(n, alg)] = (s, b)
-    for n in FIG10_SIZES:
-        (sp_, bp), (sc, bc) = flat[(n, "pso")], flat[(n, "cpso")]
-        add("flat_by_10", n, f"PSO {sp_} [{bp[0]:.0f}, {bp[1]:.0f}], CPSO {sc} [{bc[0]:.0f}, {bc[1]:.0f}]",
-            max(sp_, sc), np.nan, np.nan, np.nan, "max<=15" if n == 200 else "report", f"fig10@{n}")
-
-    size = tables["size"]
-    srows = []
-    for n in SIZES:
-        cur = _curve(size, f"pso@{n}")
-        for seed in cur.columns:
-            srows.append((n, seed, settling_iteration(cur[seed].to_numpy()), cur[seed].iloc[-1]))
-    sdf = pd.DataFrame(srows, columns=["n", "seed", "settling", "final"])
-    rho, p_rho = stats.spearmanr(sdf["n"], sdf["settling"], alternative="less")
-    f50, f200 = sdf[sdf.n == 50]["final"].mean(), sdf[sdf.n == 200]["final"].mean()
-    med_settle = sdf.groupby("n")["settling"].median()
-    add("more_robots_fewer_iterations", "10-200",
-        f"Spearman(n, settling) {rho:+.2f} (p {p_rho:.2g}); median settling " +
-        ", ".join(f"{n}: {med_settle[n]:g}" for n in SIZES) + f"; final 50 vs 200: {f50:.2f} vs {f200:.2f} mm/s "
-        f"({100 * (f50 - f200) / f200:+.1f} %)", float(rho), np.nan, np.nan, float(p_rho),
-        f"spearman<0&final_close:{abs(f50 - f200) / f200:.4f}", "size@200")
-
-    frac = fig[(fig["label"] == "pso@200") & (fig["iteration"] == 0)]
-    slow, fast = float(frac["frac_slow"].mean()), float(frac["frac_fast"].mean())
-    add("speed_classes", 200, f"slow (< 2 mm/s) {slow:.2f}, fast (> 5 mm/s) {fast:.2f}", min(slow, fast), np.nan,
-        np.nan, np.nan, "min>=0.05", "fig10@200")
-
-    ind = tables["indiv"]
-    li = int(ind["iteration"].max())
-    ratio = (_at(ind, "individual", li, "mean_true_speed_mm_s") / _at(ind, "individual", li, "mean_deployed_mm_s"))
-    m, lo, hi = _t(ratio)
-    add("individual_unstable", 50, f"final / best seen {m:.2f} [{lo:.2f}, {hi:.2f}]", m, lo, hi, np.nan, "max<=0.70",
-        "indiv")
-    rel = (_at(ind, "population", li, "mean_true_speed_mm_s") / _at(ind, "population", 0, "mean_true_speed_mm_s") - 1)
-    m, lo, hi = _t(rel)
-    p = float(stats.ttest_1samp(rel, 0.0, alternative="greater").pvalue)
-    add("population_slight_gain", 50, f"relative change {100 * m:+.0f} % [{100 * lo:+.0f}, {100 * hi:+.0f}]", m, lo, hi,
-        p, "interval(0,0.5]&test>0", "indiv")
-
-    div = tables["diversity"]
-    ld = int(div["iteration"].max())
-    drows = [(d, v) for d in DIVERSITY_POOLS for v in _at(div, f"pso@d{d:g}", ld, "frac_oracle").to_numpy()]
-    dd = pd.DataFrame(drows, columns=["diversity", "score"])
-    rho, p_rho = stats.spearmanr(dd["diversity"], dd["score"], alternative="less")
-    means = dd.groupby("diversity")["score"].mean()
-    add("diversity_hurts_pso", "50", f"Spearman(diversity, deployed / oracle) {rho:+.2f}; means " +
-        ", ".join(f"d{d:g}: {means[d]:.2f}" for d in DIVERSITY_POOLS), float(rho), np.nan, np.nan, float(p_rho),
-        "spearman<0", "diversity")
+    sizes = tuple(FIG10_SIZES if sizes is None else sizes)
+    fig, ctl, sim = tables.get("fig10"), tables.get("controls"), tables.get("simulator")
+    if fig is not None:
+        _judge_fig10(add, fig, ctl, sim, sizes, rng)
+    if "sa_pso" in tables and "sa_accept" in tables:
+        _judge_sa_pso(add, tables["sa_pso"], tables["sa_accept"], rng)
+    if "size" in tables:
+        _judge_size(add, tables["size"])
+    if "indiv" in tables:
+        _judge_indiv(add, tables["indiv"])
+    if "diversity" in tables:
+        _judge_diversity(add, tables["diversity"])
 
     out = pd.DataFrame(rows)
     confirm = out["role"].eq("confirmatory") & out["p_raw"].notna()
@@ -471,6 +447,116 @@ def judge(tables: dict, *, rng: np.random.Generator, claims: dict | None = None)
         all_ok = bool((out.loc[helps, "verdict"] == "reproduced").all())
         out.loc[helps, "claim_verdict"] = "reproduced" if all_ok else "not reproduced"
     return out
+
+
+def _judge_fig10(add, fig, ctl, sim, sizes, rng):
+    both = fig if ctl is None else pd.concat([fig, ctl], ignore_index=True)
+    for n in sizes:
+        m, lo, hi = _t(_at(fig, f"pso@{n}", 10))
+        add("pso_level_200", n, f"{m:.2f} [{lo:.2f}, {hi:.2f}] mm/s (tabulated)", m, lo, hi, np.nan, "report",
+            f"fig10@{n}")
+    if sim is not None:
+        m, lo, hi = _t(_at(sim, "pso@200 simulator", 10))
+        add("pso_level_200", "200 simulator", f"{m:.2f} [{lo:.2f}, {hi:.2f}] mm/s (simulator, fresh robots)", m, lo,
+            hi, np.nan, "report", "simulator")
+
+    last = int(fig["iteration"].max())
+    for n in sizes:
+        r = _paired(fig, f"pso@{n}", f"cpso@{n}", last)
+        add("cpso_gain_fig10", n, f"CPSO - PSO {r['estimate']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}] mm/s "
+            f"({r['mean_b']:.2f} vs {r['mean_a']:.2f}; {100 * r['estimate'] / r['mean_a']:+.1f} %)",
+            r["estimate"], r["ci_lo"], r["ci_hi"], r["p_raw"], "test>0", f"fig10@{n}")
+    if sim is not None:
+        r = _paired(sim, "pso@200 simulator", "cpso@200 simulator", int(sim["iteration"].max()))
+        add("cpso_gain_fig10", "200 simulator", f"CPSO - PSO {r['estimate']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]"
+            f" mm/s on {r['n']} simulator swarms (exploratory check)", r["estimate"], r["ci_lo"], r["ci_hi"], np.nan,
+            "report", "simulator")
+
+    for n in sizes if ctl is not None else ():
+        for ctrl in ("random", "one group"):
+            r = _paired(both, f"cpso[{ctrl}]@{n}", f"cpso@{n}", last)
+            add("cpso_sensing_helps", f"{n} vs {ctrl}", f"CPSO - CPSO[{ctrl}] {r['estimate']:+.3f} "
+                f"[{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}] mm/s", r["estimate"], r["ci_lo"], r["ci_hi"], r["p_raw"],
+                "test>0", f"fig10@{n}")
+    flat = {}
+    for n in sizes:
+        for alg in ("pso", "cpso"):
+            cur = _curve(fig, f"{alg}@{n}").to_numpy().T
+            s = settling_iteration(cur.mean(axis=0), last)
+            b = _bootstrap(cur.shape[0], lambda i, cur=cur: settling_iteration(cur[i].mean(axis=0), last), rng)
+            flat[(n, alg)] = (s, b)
+    for n in sizes:
+        (sp_, bp), (sc, bc) = flat[(n, "pso")], flat[(n, "cpso")]
+        add("flat_by_10", n, f"PSO {sp_} [{bp[0]:.0f}, {bp[1]:.0f}], CPSO {sc} [{bc[0]:.0f}, {bc[1]:.0f}]",
+            max(sp_, sc), np.nan, np.nan, np.nan, "max<=15" if n == sizes[0] else "report", f"fig10@{n}")
+
+    frac = fig[(fig["label"] == f"pso@{sizes[0]}") & (fig["iteration"] == 0)]
+    slow, fast = float(frac["frac_slow"].mean()), float(frac["frac_fast"].mean())
+    add("speed_classes", sizes[0], f"slow (< 2 mm/s) {slow:.2f}, fast (> 5 mm/s) {fast:.2f}", min(slow, fast), np.nan,
+        np.nan, np.nan, "min>=0.05", f"fig10@{sizes[0]}")
+
+
+def _judge_sa_pso(add, sp, acc, rng):
+    ratio = (_at(sp, "pso", 19) / _at(sp, "sa", 99, "mean_current_speed_mm_s")).dropna()
+    m, lo, hi = _t(ratio)
+    p = float(stats.ttest_1samp(ratio, 1.0, alternative="less").pvalue)
+    add("pso_vs_sa", 50, f"PSO / SA {m:.2f} [{lo:.2f}, {hi:.2f}]", m, lo, hi, p, "ratio", "sa_pso")
+
+    acc = acc[acc["label"] == "sa"]
+    counts = acc["n_accepted"].to_numpy()
+    med = float(np.median(counts))
+    lo, hi = _bootstrap(counts.size, lambda i: np.median(counts[i]), rng)
+    add("sa_acceptance", 50, f"median {med:g} of {int(acc['n_proposals'].iloc[0])} (range {acc['n_accepted'].min()}-"
+        f"{acc['n_accepted'].max()}, {len(acc)} robots)", med, lo, hi, np.nan, "interval[10,30]", "sa_pso")
+
+    pso_curves = _curve(sp, "pso").to_numpy().T  # seeds x iterations
+    st = settling_iteration(pso_curves.mean(axis=0), 19)
+    lo, hi = _bootstrap(pso_curves.shape[0], lambda i: settling_iteration(pso_curves[i].mean(axis=0), 19), rng)
+    add("pso_settling_50", 50, f"iteration {st} [{lo:.0f}, {hi:.0f}]", st, lo, hi, np.nan, "interval[3,9]", "sa_pso")
+
+
+def _judge_size(add, size):
+    present = sorted({int(lab.split("@")[1]) for lab in size["label"].unique() if lab.startswith("pso@")})
+    srows = []
+    for n in present:
+        cur = _curve(size, f"pso@{n}")
+        for seed in cur.columns:
+            srows.append((n, seed, settling_iteration(cur[seed].to_numpy()), cur[seed].iloc[-1]))
+    sdf = pd.DataFrame(srows, columns=["n", "seed", "settling", "final"])
+    rho, p_rho = stats.spearmanr(sdf["n"], sdf["settling"], alternative="less")
+    # the rule compares 50 and 200 robots; a smaller sweep (tests) compares its two largest sizes
+    small, large = (50, 200) if {50, 200} <= set(present) else tuple(present[-2:])
+    f_s, f_l = sdf[sdf.n == small]["final"].mean(), sdf[sdf.n == large]["final"].mean()
+    med_settle = sdf.groupby("n")["settling"].median()
+    add("more_robots_fewer_iterations", f"{present[0]}-{present[-1]}",
+        f"Spearman(n, settling) {rho:+.2f} (p {p_rho:.2g}); median settling " +
+        ", ".join(f"{n}: {med_settle[n]:g}" for n in present) + f"; final {small} vs {large}: {f_s:.2f} vs {f_l:.2f} "
+        f"mm/s ({100 * (f_s - f_l) / f_l:+.1f} %)", float(rho), np.nan, np.nan, float(p_rho),
+        f"spearman<0&final_close:{abs(f_s - f_l) / abs(f_l):.4f}", f"size@{large}")
+
+
+def _judge_indiv(add, ind):
+    li = int(ind["iteration"].max())
+    ratio = (_at(ind, "individual", li, "mean_true_speed_mm_s") / _at(ind, "individual", li, "mean_deployed_mm_s"))
+    m, lo, hi = _t(ratio)
+    add("individual_unstable", 50, f"final / best seen {m:.2f} [{lo:.2f}, {hi:.2f}]", m, lo, hi, np.nan, "max<=0.70",
+        "indiv")
+    rel = (_at(ind, "population", li, "mean_true_speed_mm_s") / _at(ind, "population", 0, "mean_true_speed_mm_s") - 1)
+    m, lo, hi = _t(rel)
+    p = float(stats.ttest_1samp(rel, 0.0, alternative="greater").pvalue)
+    add("population_slight_gain", 50, f"relative change {100 * m:+.0f} % [{100 * lo:+.0f}, {100 * hi:+.0f}]", m, lo, hi,
+        p, "interval(0,0.5]&test>0", "indiv")
+
+
+def _judge_diversity(add, div):
+    ld = int(div["iteration"].max())
+    drows = [(d, v) for d in DIVERSITY_POOLS for v in _at(div, f"pso@d{d:g}", ld, "frac_oracle").to_numpy()]
+    dd = pd.DataFrame(drows, columns=["diversity", "score"])
+    rho, p_rho = stats.spearmanr(dd["diversity"], dd["score"], alternative="less")
+    means = dd.groupby("diversity")["score"].mean()
+    add("diversity_hurts_pso", "50", f"Spearman(diversity, deployed / oracle) {rho:+.2f}; means " +
+        ", ".join(f"d{d:g}: {means[d]:.2f}" for d in DIVERSITY_POOLS), float(rho), np.nan, np.nan, float(p_rho),
+        "spearman<0", "diversity")
 
 
 def _verdict(r) -> str:

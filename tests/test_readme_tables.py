@@ -14,10 +14,17 @@ def test_readme_results_block_matches_csvs():
 
 
 def test_results_block_has_every_claim():
+    """Every claim of the frozen rules file has a row with a verdict word in the README table."""
+    import tomllib
+
     text = (ROOT / "README.md").read_text()
     block = text.split("<!-- results:start -->", 1)[1].split("<!-- results:end -->", 1)[0]
-    for claim in ("~6 iterations", "20 of its 100", "30 %", "3.55", "3.7 mm/s", "23 %"):
-        assert claim in block, claim
+    claims = tomllib.loads((ROOT / "data" / "claims.toml").read_text())["claims"]
+    for name, c in claims.items():
+        rows = [line for line in block.splitlines() if line.startswith(f"| {c['paper']} (")]
+        assert rows, name
+        assert all(any(w in line for w in ("**reproduced**", "**not reproduced**", "**not shown**",
+                                           "**contradicted**", "**reported**")) for line in rows), name
 
 
 def test_findings_block_covers_every_study():
@@ -25,6 +32,6 @@ def test_findings_block_covers_every_study():
     block = text.split("<!-- findings:start -->", 1)[1].split("<!-- findings:end -->", 1)[0]
     rows = [line for line in block.splitlines() if line.startswith("| ") and not line.startswith("| Question")]
     studies = {line.rstrip(" |").rsplit("|", 1)[1].strip() for line in rows}
-    assert studies == {"07", "08", "09", "10", "11", "12"}, studies
+    assert studies == {"07", "08", "09", "10", "11", "12", "13"}, studies
     # every finding carries an interval, or says plainly that it has none
     assert all("[" in line or "no CI" in line for line in rows)

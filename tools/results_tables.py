@@ -22,26 +22,6 @@ F_START, F_END = "<!-- findings:start -->", "<!-- findings:end -->"
 CHECK_ONLY = False
 
 
-def _summary(name: str):
-    p = RES / name
-    if not p.exists():
-        return None
-    df = pd.read_csv(p)
-    return df.set_index("quantity")
-
-
-def _get(df, key, col="ours"):
-    if df is None or key not in df.index:
-        return math.nan
-    return float(df.loc[key, col])
-
-
-def _fmt(x, nd=2, pct=False):
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "—"
-    return f"{x:.{nd}f}{' %' if pct else ''}"
-
-
 def calibration_rows():
     """Targets (used to calibrate: not evidence) and held-out checks (pre-registered rules), notebook 03."""
     rows = []
@@ -54,6 +34,16 @@ def calibration_rows():
                          f"{1e3 * r['root_height_sigma_m']:.2f} mm)",
                          f"target {r['verdict']}",
                          "**calibration target** (notebook 03): the model was tuned to it, so it is not evidence"))
+    ce = _csv("07_ceilings.csv")
+    if ce is not None:
+        for _, r in ce.iterrows():
+            which = "calibrated model" if r["pool"] == "d1.0" else "model before calibration"
+            rows.append((f"Ceilings of the {which} beside the paper's 3.55 (PSO) and 3.7 (CPSO) mm/s", "3.55 / 3.7",
+                         f"mean of every robot's own best speed {r['oracle_mean_mm_s']:.2f} mm/s; best single setting "
+                         f"shared by all robots {r['best_shared_mm_s']:.2f} mm/s (at {r['best_shared_frequency_hz']:.0f} Hz,"
+                         f" duty {r['best_shared_duty_cycle']:.1f}; pool `{r['pool']}`, {r['robots']} robots)",
+                         "—", "what per-robot tuning could reach, and what a swarm that converges on one setting can "
+                         "reach (notebook 07)"))
     h = _csv("03_heldout.csv")
     if h is not None:
         for _, r in h.iterrows():
@@ -63,60 +53,39 @@ def calibration_rows():
 
 
 def claims_rows():
-    s4 = _summary("05_summary.csv")
-    s5 = _summary("06_summary.csv")
+    """Every claim of data/claims.toml with its frozen rule and verdict (notebook 13), and the verdict of the
+    same rule on the model before calibration (sensitivity)."""
+    j = _csv("13_claims.csv")
+    if j is None:
+        return []
+    u = _csv("13_claims_uncalibrated.csv")
+    before = {} if u is None else {(r["claim"], str(r["size"])): r for _, r in u.iterrows()}
     rows = []
-    it = _get(s4, "pso_iterations_to_steady_robot")
-    med = _get(s4, "swarm_pso_iterations_to_steady_median")
-    post = ("pre-calibration model, one seed; rule written after the numbers were known "
-            "(the held-out row above is the pre-registered test)")
-    rows.append(("PSO settles in ~6 iterations for a robot in a swarm of 50", "6",
-                 f"{_fmt(it, 0)} (followed robot); {_fmt(med, 0)} (median over the 50)",
-                 "—" if math.isnan(it) else ("holds" if it <= 10 else "does not hold"),
-                 "holds if <= 10 iterations (5 % band, notebook 05); " + post))
-    acc = _get(s4, "sa_accepted_steps")
-    rows.append(("SA accepts ~20 of its 100 small steps", "20", _fmt(acc, 0),
-                 "—" if math.isnan(acc) else ("holds" if 10 <= acc <= 30 else "does not hold"),
-                 "holds if 10-30, followed robot; " + post))
-    ratio = _get(s4, "pso_vs_sa_ratio")
-    rows.append(("Swarm (PSO) result is lower than single-robot SA (up to ~30 %): same robot", "0.70",
-                 _fmt(ratio), "—" if math.isnan(ratio) else ("holds" if ratio < 1.0 else "does not hold"),
-                 "PSO final / SA final for the followed robot; holds if < 1; " + post))
-    sratio = _get(s4, "swarm_pso_vs_sa_mean_ratio")
-    frac = _get(s4, "swarm_frac_robots_lower_with_pso")
-    pr = RES / "05_per_robot.csv"
-    med_ratio = float(pd.read_csv(pr)["pso_vs_sa_ratio"].median()) if pr.exists() else math.nan
-    rows.append(("… the same comparison over all 50 robots (SA run on each)", "0.70",
-                 f"{_fmt(sratio)} ratio of means, {_fmt(med_ratio)} median per robot "
-                 f"({_fmt(100 * frac, 0)} % of robots lower with PSO)",
-                 "—" if math.isnan(sratio) else ("holds" if sratio < 1.0 else "does not hold"),
-                 "mean PSO personal best / mean SA final; " + post))
-    p = _get(s5, "pso_final_mean_mm_s")
-    ce = _csv("07_ceilings.csv")
-    ceil = ""
-    if ce is not None and "d1.0" in set(ce["pool"]):
-        r = ce.set_index("pool").loc["d1.0"]
-        ceil = (f"; the model's ceilings: mean of each robot's own best {r['oracle_mean_mm_s']:.2f} mm/s, "
-                f"best single shared setting {r['best_shared_mm_s']:.2f} mm/s (pool d1.0, notebook 07)")
-    rows.append(("PSO swarm mean (200 robots) ≈ 3.55 mm/s, end of the Fig. 10 run", "3.55", _fmt(p), "—",
-                 "pre-calibration model, one seed, iteration 49 (the calibration target above is iteration 10)" + ceil))
-    c = _get(s5, "cpso_final_mean_mm_s")
-    rows.append(("CPSO swarm mean (200 robots) ≈ 3.7 mm/s", "3.7", _fmt(c), "—", "pre-calibration model, one seed, iteration 49"))
-    imp = _get(s5, "improvement_pct")
-    verdict = "—"
-    if not math.isnan(imp):
-        verdict = "CPSO better" if imp > 0 else "CPSO not better"
-    rows.append(("CPSO improves on PSO by 23 % (abstract, Sec. V) / 6 % (conclusion); 3.55 → 3.7 is 4.2 %",
-                 "23 / 6 / 4.2", _fmt(imp, 1, pct=True), verdict,
-                 "pre-calibration model, one seed; the pre-registered test is the held-out CPSO - PSO row; "
-                 "over 30 swarms see *Findings beyond the paper*"))
+    for _, r in j.iterrows():
+        size = str(r["size"])
+        ours = r["ours"]
+        if isinstance(r.get("overlap"), float) and not math.isnan(r["overlap"]) and r["overlap"] > 0:
+            ours += f"; swarm overlap {r['overlap']:.2f}"
+        ph = "" if math.isnan(r["p_holm"]) else f" (Holm p {r['p_holm']:.2g})"
+        u_r = before.get((r["claim"], "50" if size in ("200", "50") else size))
+        ub = "—" if u_r is None else f"{u_r['verdict']}: {u_r['ours']}"
+        role = "calibration target: reported, not evidence" if r["role"].startswith("calibration") else r["role"]
+        rows.append((f"{r['paper']} ({r['where']}) — {size} robots", ours,
+                     f"**{r['verdict']}**{ph}", f"{role}; rule: {r['rule']}", ub))
     return rows
 
 
 def render() -> str:
-    lines = [START, "", "| Claim of the paper | Paper | Ours | Verdict | Rule / note |", "|---|---|---|---|---|"]
-    for claim, paper, ours, verdict, note in calibration_rows() + claims_rows():
+    lines = [START, "", "**Calibration (notebook 03).** The targets the model was calibrated to, and the checks held out from it:",
+             "", "| Claim of the paper | Paper | Ours | Verdict | Rule / note |", "|---|---|---|---|---|"]
+    for claim, paper, ours, verdict, note in calibration_rows():
         lines.append(f"| {claim} | {paper} | {ours} | {verdict} | {note} |")
+    lines += ["", "**Every claim by its frozen rule (`data/claims.toml`, notebook 13), on the calibrated model.** Ours: mean "
+              "[95 % CI] over independent swarms; the last column applies the same rule to the model before calibration "
+              "(`d1.0-uncal`, 50-robot swarms).", "",
+              "| Claim of the paper (where) | Ours | Verdict | Role and rule | Before calibration |", "|---|---|---|---|---|"]
+    for claim, ours, verdict, rule, before in claims_rows():
+        lines.append(f"| {claim} | {ours} | {verdict} | {rule} | {before} |")
     # wall times are machine facts, not results: `make reproduce` leaves them in build/timings/ and
     # `make bench` in build/bench.csv, so an unchanged tree stays unchanged (git status clean)
     parts = [] if CHECK_ONLY else sorted((ROOT / "build" / "timings").glob("*.csv"))
@@ -124,7 +93,7 @@ def render() -> str:
         rows = [p.read_text().strip().split(",") for p in parts]
         pd.DataFrame({"notebook": [r[0] for r in rows], "seconds": [float(r[1]) for r in rows]}).to_csv(
             ROOT / "build" / "reproduce_timings.csv", index=False)
-    lines += ["", "_Generated by `tools/results_tables.py` from `data/results/*.csv`._", "", END]
+    lines += ["", "_Generated by `tools/results_tables.py` from `data/results/03_*.csv` and `13_claims*.csv`._", "", END]
     return "\n".join(lines)
 
 
@@ -132,6 +101,11 @@ def render() -> str:
 def _csv(name):
     p = RES / name
     return pd.read_csv(p) if p.exists() else None
+
+
+def _diff_ci(r, nd=3):
+    """A paired difference row of hexlib.claims.differences as 'mean [lo, hi]'."""
+    return f"{r['diff']:+.{nd}f} [{r['ci_lo']:+.{nd}f}, {r['ci_hi']:+.{nd}f}]"
 
 
 def _diff(r, nd=3):
@@ -170,6 +144,52 @@ def _band(row, col, nd=2):
 
 def findings_rows():
     rows = []
+    c = _csv("13_controls_table1.csv")
+    if c is not None:
+        for n in sorted({int(x.split("@")[1]) for x in c["a"] if x.startswith("pso@")}, reverse=True):
+            d = c[(c["a"] == f"pso@{n}")]
+            rows.append((f"Which part of CPSO helps? (each variant − PSO, final swarm-mean speed, {n} robots, Table I)",
+                         "; ".join(f"{r['b'].split('@')[0]}: {_diff_ci(r)}" for _, r in d.iterrows()), "13"))
+            d = c[(c["a"] == f"cpso[random]@{n}")]
+            rows.append((f"… and each variant − CPSO with random groups of the same sizes ({n} robots)",
+                         "; ".join(f"{r['b'].split('@')[0]}: {_diff_ci(r)}" for _, r in d.iterrows()), "13"))
+    w = _csv("13_w_group_search.csv")
+    cb = _csv("13_controls_best_w.csv")
+    if w is not None and cb is not None:
+        best = w.loc[w["mean_speed_mm_s"].idxmax(), "label"].split("=")[1]
+        big = max(int(x.split("@")[1].split(" ")[0]) for x in cb["a"] if x.startswith("pso@"))
+        d = cb[cb["a"] == f"pso@{big}"]
+        rows.append((f"… at the best group weight ({best}, chosen on separate swarms), {big} robots, − PSO",
+                     "; ".join(f"{r['b'].split('@')[0]}: {_diff_ci(r)}" for _, r in d.iterrows()), "13"))
+    g = _csv("13_group_sizes.csv")
+    rd = _csv("13_readings.csv")
+    if g is not None and rd is not None:
+        per = g.groupby(["label", "seed"], sort=False)["size"].agg(groups="count", singletons=lambda x: int((x == 1).sum()))
+        parts = [f"{lab}: {v['groups'].mean():.1f} groups, {v['singletons'].mean():.1f} singletons"
+                 for lab, v in per.groupby(level=0, sort=False)]
+        rows.append(("How do the readings of the clustering group 200 robots? (iteration 0, mean per swarm)",
+                     "; ".join(parts), "13"))
+        big = max(int(x.split("@")[1]) for x in rd["a"])
+        d = rd[rd["a"] == f"pso@{big}"]
+        rows.append((f"CPSO − PSO under each reading ({big} robots, final swarm-mean speed)",
+                     "; ".join(f"{r['b'].split('@')[0]}: {_diff_ci(r)}" for _, r in d.iterrows()), "13"))
+    ra = _csv("13_sa_pso_ratios.csv")
+    if ra is not None:
+        rows.append(("PSO / SA under the readings (50 robots; PSO iteration 19, SA after 100 trials)",
+                     "; ".join(f"{r['pso']} / {r['sa']}: {r['ratio']:.2f} [{r['ci_lo']:.2f}, {r['ci_hi']:.2f}]"
+                               for _, r in ra.iterrows()), "13"))
+    sz = _csv("13_swarm_size.csv")
+    if sz is not None:
+        for alg, d in sz.groupby("algorithm"):
+            rows.append((f"{alg.upper()}: iterations to settle and final speed by swarm size",
+                         "; ".join(f"{r['n_robots']}: settles at {r['settling_mean']:.1f} [{r['settling_lo']:.1f}, "
+                                   f"{r['settling_hi']:.1f}], ends at {r['final_mm_s']:.2f} [{r['final_lo']:.2f}, "
+                                   f"{r['final_hi']:.2f}] mm/s" for _, r in d.iterrows()), "13"))
+    bl = _csv("13_baselines.csv")
+    if bl is not None:
+        rows.append(("Does sharing beat the best single-robot optimiser at 50 trials? (deployed / oracle)",
+                     "; ".join(f"{r['label']} {r['frac_oracle']:.3f} [{r['frac_oracle_lo']:.3f}, {r['frac_oracle_hi']:.3f}]"
+                               for _, r in bl.sort_values("frac_oracle", ascending=False).iterrows()), "13"))
     s6, p6 = _csv("07_summary.csv"), _csv("07_paired.csv")
     if s6 is not None and p6 is not None:
         S = s6.set_index("label")
@@ -258,7 +278,7 @@ def render_findings() -> str:
     lines = [F_START, "", "| Question | Finding (95 % CI) | Notebook |", "|---|---|---|"]
     for q, f, nb in findings_rows():
         lines.append(f"| {q} | {f} | {nb} |")
-    lines += ["", "_Generated by `tools/results_tables.py` from `data/results/07_*.csv` ... `12_*.csv`._", "", F_END]
+    lines += ["", "_Generated by `tools/results_tables.py` from `data/results/07_*.csv` ... `13_*.csv`._", "", F_END]
     return "\n".join(lines)
 
 

@@ -3,7 +3,8 @@
 * :func:`smoke_mode` - true when ``HEXLIB_SMOKE=1`` (set by ``make test``): notebooks shrink their
   sizes and write under ``build/smoke/`` instead of over the committed full-scale outputs;
 * :func:`report_outputs` - the size-independent check nbval compares: which of the notebook's
-  figures and CSV files this run wrote.
+  figures and CSV files this run wrote;
+* :func:`output_writers` - ``save(fig, name)`` and ``save_csv(df, name)`` into the notebook's folders.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["smoke_mode", "report_outputs", "SMOKE_ENV"]
+__all__ = ["smoke_mode", "report_outputs", "output_writers", "SMOKE_ENV"]
 
 SMOKE_ENV = "HEXLIB_SMOKE"
 
@@ -48,3 +49,19 @@ def report_outputs(prefix: str, results_dir, fig_dir, since: float) -> None:
     for n in names:
         print("  " + n)
     # nothing is returned: a displayed return value would differ between the kernels nbval and papermill use
+
+
+def output_writers(fig_dir, results_dir):
+    """``(save, save_csv)``: write a figure (PNG, 120 dpi, tight) or a table (CSV, no index) by file name into
+    ``fig_dir`` / ``results_dir``, creating the folders."""
+    fig_dir, results_dir = Path(fig_dir), Path(results_dir)
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    results_dir.mkdir(parents=True, exist_ok=True)
+
+    def save(fig, name):
+        fig.savefig(fig_dir / name, dpi=120, bbox_inches="tight")
+
+    def save_csv(df, name):
+        df.to_csv(results_dir / name, index=False)
+
+    return save, save_csv

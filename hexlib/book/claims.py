@@ -1,0 +1,149 @@
+"""Figures and tables of the claims notebook (notebook layer: only notebooks import this)."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+PAPER_PSO_MM_S, PAPER_CPSO_MM_S = 3.55, 3.7
+_COLOURS = {"pso": "tab:blue", "cpso": "tab:orange"}
+VERDICT_ORDER = ("reproduced", "not reproduced", "not shown", "contradicted", "reported")
+
+
+def fig10_figure(curves: pd.DataFrame, sim_curves: pd.DataFrame | None, sizes, seeds_text: str):
+    """PSO and CPSO seed-mean curves with 95 % bands, one panel per swarm size; simulator swarms dashed."""
+    fig, axes = plt.subplots(1, len(sizes), figsize=(5.2 * len(sizes), 3.8), sharey=True, squeeze=False)
+    for ax, n in zip(axes[0], sizes):
+        for alg in ("pso", "cpso"):
+            c = curves[curves["label"] == f"{alg}@{n}"]
+            ax.plot(c["iteration"], c["mean"], color=_COLOURS[alg], label=f"{alg.upper()} (tabulated robots)")
+            ax.fill_between(c["iteration"], c["lo"], c["hi"], color=_COLOURS[alg], alpha=0.25, lw=0)
+            if sim_curves is not None:
+                s = sim_curves[sim_curves["label"] == f"{alg}@{n} simulator"]
+                if not s.empty:
+                    k = int(s["seeds"].iloc[0])
+                    ax.plot(s["iteration"], s["mean"], color=_COLOURS[alg], ls="--",
+                            label=f"{alg.upper()} (simulator, {k} swarms)")
+        ax.axhline(PAPER_PSO_MM_S, color="tab:blue", lw=0.8, ls=":", label="paper: PSO 3.55")
+        ax.axhline(PAPER_CPSO_MM_S, color="tab:orange", lw=0.8, ls=":", label="paper: CPSO 3.7")
+        ax.set_title(f"{n} robots")
+        ax.set_xlabel("iteration (one trial per robot)")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("swarm-mean current speed (mm/s)")
+    axes[0, -1].legend(fontsize=7, loc="lower right")
+    fig.suptitle(f"Fig. 10 at the paper's sizes: mean and 95 % band over {seeds_text}", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def differences_figure(diffs: pd.DataFrame, title: str, xlabel: str = "difference at the last iteration (mm/s)"):
+    """Forest plot: one row per paired difference, mean with its 95 % CI, a line at 0."""
+    d = diffs.iloc[::-1].reset_index(drop=True)
+    fig, ax = plt.subplots(figsize=(7.5, 0.38 * len(d) + 1.2))
+    y = np.arange(len(d))
+    err = np.vstack([d["diff"] - d["ci_lo"], d["ci_hi"] - d["diff"]])
+    colours = np.where(d["ci_lo"] > 0, "tab:green", np.where(d["ci_hi"] < 0, "tab:red", "0.4"))
+    ax.errorbar(d["diff"], y, xerr=err, fmt="none", ecolor=colours, capsize=3)
+    ax.scatter(d["diff"], y, c=colours, zorder=3)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_yticks(y, [f"{b}  -  {a}" for a, b in zip(d["a"], d["b"])], fontsize=8)
+    ax.set_xlabel(xlabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def group_size_figure(sizes: pd.DataFrame, max_group: int = 10):
+    """Distribution of group sizes at iteration 0 for each clustering reading (all seeds pooled)."""
+    labels = list(dict.fromkeys(sizes["label"]))
+    fig, axes = plt.subplots(1, len(labels), figsize=(2.3 * len(labels), 2.8), sharey=True, squeeze=False)
+    bins = np.arange(0.5, max_group + 1.5)
+    for ax, lab in zip(axes[0], labels):
+        s = sizes[sizes["label"] == lab]
+        per_seed = s.groupby("seed")["size"].agg(["count", lambda x: int((x == 1).sum())])
+        ax.hist(s["size"], bins=bins, color="tab:purple", alpha=0.8)
+        ax.set_title(f"{lab}\n{per_seed['count'].mean():.1f} groups, {per_seed.iloc[:, 1].mean():.1f} singletons",
+                     fontsize=8)
+        ax.set_xlabel("group size")
+    axes[0, 0].set_ylabel("groups (all seeds)")
+    fig.tight_layout()
+    return fig
+
+
+def sa_figure(sa_pso: pd.DataFrame, accept: pd.DataFrame, curve_fn):
+    """(a) accepted proposals per robot; (b) SA's current-state speed against iterations and against the
+    mean number of accepted updates, beside PSO (the caption of Fig. 9 suggests the latter axis)."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.8))
+    for lab, colour in (("sa", "tab:green"), ("sa[uniform]", "tab:olive")):
+        acc = accept[accept["label"] == lab]
+        if acc.empty:
+            continue
+        a.hist(acc["n_accepted"], bins=np.arange(-0.5, acc["n_proposals"].iloc[0] + 1, 2), alpha=0.6, color=colour,
+               label=f"{lab}: median {acc['n_accepted'].median():g}")
+    a.axvline(20, color="k", ls=":", lw=0.8, label="paper: ~20")
+    a.set_xlabel("accepted proposals per robot (of 99)")
+    a.set_ylabel("robots")
+    a.legend(fontsize=8)
+    a.set_title("(a) SA acceptances over all robots", fontsize=10)
+    sa = curve_fn(sa_pso[sa_pso["label"] == "sa"], "mean_current_speed_mm_s")
+    frac = curve_fn(sa_pso[sa_pso["label"] == "sa"], "frac_accepted")
+    pso = curve_fn(sa_pso[sa_pso["label"] == "pso"], "mean_speed_mm_s")
+    b.plot(sa["iteration"], sa["mean"], color="tab:green", label="SA current state vs trials")
+    b.fill_between(sa["iteration"], sa["lo"], sa["hi"], color="tab:green", alpha=0.2, lw=0)
+    accepted = np.cumsum(np.r_[0.0, frac["mean"].to_numpy()[1:]])
+    b.plot(accepted, sa["mean"], color="tab:green", ls="--", label="SA current state vs accepted updates")
+    b.plot(pso["iteration"], pso["mean"], color="tab:blue", label="PSO current trial")
+    b.fill_between(pso["iteration"], pso["lo"], pso["hi"], color="tab:blue", alpha=0.2, lw=0)
+    b.set_xlabel("trials per robot / accepted updates per robot")
+    b.set_ylabel("swarm-mean speed (mm/s)")
+    b.legend(fontsize=8)
+    b.grid(alpha=0.3)
+    b.set_title("(b) Fig. 9 with bands (50 robots)", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def size_figure(summary: pd.DataFrame):
+    """Settling iteration and final swarm-mean speed against swarm size, with 95 % CIs."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
+    for alg, g in summary.groupby("algorithm"):
+        c = _COLOURS.get(alg, "k")
+        a.errorbar(g["n_robots"], g["settling_mean"], yerr=[g["settling_mean"] - g["settling_lo"],
+                   g["settling_hi"] - g["settling_mean"]], color=c, marker="o", capsize=3, label=f"{alg.upper()} mean")
+        a.plot(g["n_robots"], g["settling_median"], color=c, ls=":", marker="x", label=f"{alg.upper()} median")
+        b.errorbar(g["n_robots"], g["final_mm_s"], yerr=[g["final_mm_s"] - g["final_lo"], g["final_hi"] - g["final_mm_s"]],
+                   color=c, marker="o", capsize=3, label=alg.upper())
+    for ax in (a, b):
+        ax.set_xscale("log")
+        ax.set_xticks(sorted(summary["n_robots"].unique()), [str(n) for n in sorted(summary["n_robots"].unique())])
+        ax.set_xlabel("robots in the swarm")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    a.set_ylabel("settling iteration (5 % band of the final value)")
+    b.set_ylabel("final swarm-mean speed (mm/s)")
+    a.set_title("(a) iterations to settle, per swarm", fontsize=10)
+    b.set_title("(b) where the swarm ends", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def baseline_figure(summary: pd.DataFrame, metric: str = "frac_oracle", xlabel: str = "deployed / oracle at 50 trials"):
+    """Mean and 95 % CI of ``metric`` per algorithm, sorted."""
+    s = summary.sort_values(metric)
+    fig, ax = plt.subplots(figsize=(6.5, 0.45 * len(s) + 1.2))
+    y = np.arange(len(s))
+    ax.errorbar(s[metric], y, xerr=[s[metric] - s[f"{metric}_lo"], s[f"{metric}_hi"] - s[metric]], fmt="o",
+                capsize=3, color="tab:gray")
+    ax.set_yticks(y, s["label"])
+    ax.set_xlabel(xlabel)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def verdict_table(judged: pd.DataFrame) -> pd.DataFrame:
+    """The columns a reader needs, in the order of the claims file."""
+    cols = ["claim", "size", "paper", "ours", "rule", "p_holm", "overlap", "verdict"]
+    return judged[cols].rename(columns={"p_holm": "p (Holm)", "overlap": "swarm overlap"})
