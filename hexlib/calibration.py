@@ -22,6 +22,7 @@ import pandas as pd
 from .optimize import ParticleSwarm
 from .optimize.space import SearchSpace, initial_positions
 from .params import DATA_DIR, knob_setting
+from .statistics import t_interval
 from .swarm import sample_swarm
 
 CALIBRATION_FILE = DATA_DIR / "calibration.toml"
@@ -317,18 +318,6 @@ def run_confirm(protocol: dict, point: dict, *, cache_dir=None, progress="auto")
 
 
 # ---------------------------------------------------------------------------------- verdicts
-def t_interval(x, level: float = 0.95) -> tuple[float, float, float]:
-    """Mean and its t interval (scipy.stats)."""
-    from scipy import stats
-
-    x = np.asarray(x, float)
-    m = float(x.mean())
-    if x.size < 2:
-        return m, np.nan, np.nan
-    lo, hi = stats.t.interval(level, x.size - 1, loc=m, scale=stats.sem(x))
-    return m, float(lo), float(hi)
-
-
 def target_verdicts(confirm: pd.DataFrame, protocol: dict) -> pd.DataFrame:
     """Each target's confirmation mean over seeds with its 95 % t interval and the pre-registered verdict."""
     lv = level_at(confirm, 10)

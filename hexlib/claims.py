@@ -32,6 +32,7 @@ from scipy import stats
 
 from .optimize._validation import check_generator, check_int
 from .params import DATA_DIR
+from .statistics import t_interval
 
 __all__ = ["CLAIMS_FILE", "SEEDS", "SIZES", "W_GROUPS", "DIVERSITY_POOLS", "load_claims", "block_configs",
            "run_block", "fresh_simulator_cell", "simulator_digest", "load_simulator_table", "sa_acceptance",
@@ -285,12 +286,7 @@ def holm(pvalues) -> np.ndarray:
 
 
 def _t(x):
-    x = np.asarray(x, float)
-    m = float(x.mean())
-    if x.size < 2 or np.std(x) == 0:
-        return m, m, m
-    lo, hi = stats.t.interval(0.95, x.size - 1, loc=m, scale=stats.sem(x))
-    return m, float(lo), float(hi)
+    return t_interval(x)
 
 
 def _bootstrap(n_units: int, statistic, rng):

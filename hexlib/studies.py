@@ -54,6 +54,7 @@ from .optimize.annealing import PROPOSALS
 from .optimize.clustering import METHODS, NORMALIZATIONS
 from .optimize.cpso import GROUPINGS
 from .optimize.pso import RAND_MODES
+from .statistics import bootstrap_mean_ci, t_band, wilson_interval
 
 __all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "make_optimizer", "final_values",
            "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE", "run_study",
@@ -255,29 +256,8 @@ def confidence_band(table: pd.DataFrame, metric: str, by="label", level: float =
     # sort=False keeps the configurations in the order the study lists them ("every 2" before "every 10")
     g = table.groupby(by + ["iteration"], sort=False)[metric]
     out = g.agg(["mean", "std", "count"]).reset_index()
-    t = stats.t.ppf(0.5 + level / 2, np.maximum(out["count"] - 1, 1))
-    half = np.where(out["count"] > 1, t * out["std"] / np.sqrt(out["count"]), np.nan)
-    out["lo"] = out["mean"] - half
-    out["hi"] = out["mean"] + half
+    out["lo"], out["hi"] = t_band(out["mean"], out["std"], out["count"], level)
     return out
-
-
-def _bootstrap_mean_ci(x, rng, n_boot, level):
-    idx = rng.integers(0, x.size, size=(n_boot, x.size))
-    means = x[idx].mean(axis=1)
-    a = (1 - level) / 2
-    return float(np.quantile(means, a)), float(np.quantile(means, 1 - a))
-
-
-def _wilson(k, n, level):
-    if n == 0:
-        return (math.nan, math.nan)
-    z = stats.norm.ppf(0.5 + level / 2)
-    p = k / n
-    den = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / den
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (c - h, c + h)
 
 
 def paired_comparison(table: pd.DataFrame, metric: str, a: str, b: str, *, rng: np.random.Generator,
@@ -299,12 +279,12 @@ def paired_comparison(table: pd.DataFrame, metric: str, a: str, b: str, *, rng: 
     if len(pair) < 2:
         raise ValueError(f"need at least 2 paired seeds, got {len(pair)}")
     d = (pair[b] - pair[a]).to_numpy()
-    lo, hi = _bootstrap_mean_ci(d, rng, n_boot, level)
+    lo, hi = bootstrap_mean_ci(d, rng, n_boot, level)
     # Wilcoxon signed-rank drops zero differences; undefined when every difference is zero
     p_w = float(stats.wilcoxon(d).pvalue) if np.any(d != 0) else math.nan
     p_t = float(stats.ttest_1samp(d, 0.0).pvalue) if np.std(d) > 0 else math.nan
     wins = int((d > 0).sum())
-    wl, wh = _wilson(wins, d.size, level)
+    wl, wh = wilson_interval(wins, d.size, level)
     return {
         "metric": metric, "a": a, "b": b, "n_seeds": int(d.size),
         "mean_a": float(pair[a].mean()), "mean_b": float(pair[b].mean()),
@@ -324,11 +304,10 @@ def summarise_final(table: pd.DataFrame, metrics, by="label", iteration: int | N
     for m in metrics:
         fv = final_values(table, m, iteration, by=by_l)
         g = fv.groupby(by_l, sort=False)[m].agg(["mean", "std", "count"]).reset_index()
-        t = stats.t.ppf(0.5 + level / 2, np.maximum(g["count"] - 1, 1))
-        half = np.where(g["count"] > 1, t * g["std"] / np.sqrt(g["count"]), np.nan)
+        lo, hi = t_band(g["mean"], g["std"], g["count"], level)
         g = g.rename(columns={"mean": f"{m}", "std": f"{m}_sd", "count": "n_seeds"})
-        g[f"{m}_lo"] = g[m] - half
-        g[f"{m}_hi"] = g[m] + half
+        g[f"{m}_lo"] = lo
+        g[f"{m}_hi"] = hi
         frames.append(g.set_index(by_l))
     out = pd.concat(frames, axis=1)
     out = out.loc[:, ~out.columns.duplicated()]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..calibration import t_interval
+from ..statistics import t_interval
 
 
 def load_attempts(amendment: int | None) -> list[dict]:
