@@ -1,7 +1,9 @@
 """Optimizers of robot actuation parameters over heterogeneous swarms.
 
-Every particle is a different robot with its own speed function, so the loops are
-written here explicitly (one iteration = one trial per robot):
+Every particle is a different robot with its own speed function. One run loop
+(:class:`~hexlib.optimize.base.BaseSwarmOptimizer`) evaluates, keeps the personal bests,
+records the history and advances the progress bar; each algorithm only supplies its
+hooks (one iteration = one trial per robot):
 
 * :class:`IndividualAlgorithm` - eq. (1), per-robot finite differences;
 * :class:`PopulationAlgorithm` - eq. (2), finite differences against the swarm mean;

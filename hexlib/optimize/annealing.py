@@ -41,7 +41,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validation import check_choice, check_int, check_real
-from .base import BaseSwarmOptimizer, check_space, update_personal_best
+from .base import BaseSwarmOptimizer, check_space
 
 __all__ = ["SimulatedAnnealing", "PROPOSALS"]
 
@@ -112,53 +112,54 @@ class SimulatedAnnealing(BaseSwarmOptimizer):
         k = np.maximum(np.arange(n) - 1, 0)
         return np.maximum(self.t_final, self.t_initial * self.cooling**k)
 
-    def _run(self, objective, n_iterations, rng, x0, history, bar):
+    def _start(self, state, x0, rng):
+        state.temp = np.full(state.n_robots, self.t_initial)
+        state.n_accepted = np.zeros(state.n_robots, dtype=int)
+        return x0
+
+    def _propose(self, state, k, rng):
         space = self.space
-        n = objective.n_robots
-        active = space.active
-        x = x0
-        v = self._evaluate(objective, x, rng).speed_mm_s
-        best_v, best_x = v.copy(), x.copy()
-        temp = np.full(n, self.t_initial)
-        n_accepted = np.zeros(n, dtype=int)
-        history.record(
-            0, x, v, best_v, best_x, accepted=np.ones(n, bool), temperature=temp,
-            current_frequency_hz=x[:, 0], current_duty_cycle=x[:, 1], current_speed_mm_s=v,
-        )
-        bar.update()
-        for k in range(1, n_iterations):
-            u = space.to_unit(x)
-            if self.proposal == "local":
-                u_try = u + np.where(active, self.step_size * rng.standard_normal((n, 2)), 0.0)
-            else:
-                u_try = np.where(active, rng.random((n, 2)), u)
-            u_try, _ = space.enforce_unit(u_try)
-            x_try = space.enforce(space.from_unit(u_try))
-            v_try = self._evaluate(objective, x_try, rng).speed_mm_s
-            delta = v_try - v
-            p_accept = np.exp(np.minimum(delta, 0.0) / temp)
-            accept = (delta > 0) | (rng.random(n) < p_accept)
-            used_temp = temp.copy()
-            x = np.where(accept[:, None], x_try, x)
-            v = np.where(accept, v_try, v)
-            n_accepted += accept
-            best_v, best_x = update_personal_best(best_v, best_x, v_try, x_try)
-            history.record(
-                k, x_try, v_try, best_v, best_x, accepted=accept, temperature=used_temp,
-                current_frequency_hz=x[:, 0], current_duty_cycle=x[:, 1], current_speed_mm_s=v,
-            )
+        u = space.to_unit(state.x)
+        if self.proposal == "local":
+            u_try = u + np.where(space.active, self.step_size * rng.standard_normal((state.n_robots, 2)), 0.0)
+        else:
+            u_try = np.where(space.active, rng.random((state.n_robots, 2)), u)
+        u_try, _ = space.enforce_unit(u_try)
+        return space.enforce(space.from_unit(u_try))
+
+    def _update(self, state, k, x, ev, rng):
+        """Metropolis decision on the proposal ``x``; the history records the proposal."""
+        v_try = ev.speed_mm_s
+        if k == 0:  # the start point is the initial state, marked accepted
+            state.x, state.v = x, v_try
+            accept = np.ones(state.n_robots, bool)
+            used_temp = state.temp
+        else:
+            delta = v_try - state.v
+            p_accept = np.exp(np.minimum(delta, 0.0) / state.temp)
+            accept = (delta > 0) | (rng.random(state.n_robots) < p_accept)
+            used_temp = state.temp.copy()
+            state.x = np.where(accept[:, None], x, state.x)
+            state.v = np.where(accept, v_try, state.v)
+            state.n_accepted += accept
             if self.schedule == "per_step":
-                temp = np.maximum(self.t_final, temp * self.cooling)
+                state.temp = np.maximum(self.t_final, state.temp * self.cooling)
             else:
-                temp = np.where(accept, np.maximum(self.t_final, temp * self.cooling), temp)
-            bar.update()
+                state.temp = np.where(accept, np.maximum(self.t_final, state.temp * self.cooling), state.temp)
         return {
-            "best_params": best_x,
-            "best_speed": best_v,
+            "accepted": accept,
+            "temperature": used_temp,
+            "current_frequency_hz": state.x[:, 0],
+            "current_duty_cycle": state.x[:, 1],
+            "current_speed_mm_s": state.v,
+        }
+
+    def _finish(self, state):
+        return {
             "extra": {
-                "final_params": x,
-                "final_speed_mm_s": v,
-                "n_accepted": n_accepted,
-                "final_temperature": temp,
+                "final_params": state.x,
+                "final_speed_mm_s": state.v,
+                "n_accepted": state.n_accepted,
+                "final_temperature": state.temp,
             },
         }

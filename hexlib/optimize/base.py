@@ -29,7 +29,7 @@ from .objective import SwarmObjective, as_objective
 from .result import HISTORY_COLUMNS, SwarmOptimizationResult
 from .space import SearchSpace
 
-__all__ = ["BaseSwarmOptimizer"]
+__all__ = ["BaseSwarmOptimizer", "RunState"]
 
 #: with ``progress="auto"`` a bar is shown when the remaining iterations are predicted
 #: (from the duration of the latest one, from iteration 2 on) to last longer (s)
@@ -118,8 +118,45 @@ class _History:
         return pd.DataFrame(cols)
 
 
+class RunState:
+    """Mutable per-run state shared by the run loop and an algorithm's hooks.
+
+    The loop owns ``objective``, ``n_robots``, ``n_iterations``, ``rng`` and the personal
+    bests (``best_speed``, ``best_x``, and ``improved``: which robots improved at the latest
+    evaluation); the hooks keep their own state as further attributes (PSO's unit
+    positions and velocities, SA's chain, the optuna studies, ...).
+    """
+
+    def __init__(self, objective, n_iterations, rng):
+        self.objective = objective
+        self.n_robots = objective.n_robots
+        self.n_iterations = n_iterations
+        self.rng = rng
+        self.best_speed = None
+        self.best_x = None
+        self.improved = None
+
+
 class BaseSwarmOptimizer:
-    """Base class; subclasses implement :meth:`_run`."""
+    """Base class: owns configuration, validation and the run loop.
+
+    The loop (:meth:`_run`) is the same for every algorithm; the algorithm fills in hooks.
+    Per run, with ``state`` a :class:`RunState`::
+
+        x = _start(state, x0, rng)                       # positions of iteration 0
+        for k in 0 .. n_iterations - 1:
+            if k > 0: x = _propose(state, k, rng)        # positions to try
+            ev = evaluate(x)                             # one trial per robot
+            (update the personal bests: strictly faster replaces)
+            columns = _update(state, k, x, ev, rng)      # the algorithm's reaction
+            history.record(k, x, ev.speed_mm_s, bests, **columns); progress.update()
+        result fields = {best_params, best_speed} | _finish(state)
+
+    ``_update`` returns the extra keyword arguments of the history row (``group``,
+    ``accepted``, the ``_extra_columns``). Random numbers are drawn from ``rng`` only
+    inside the hooks and the evaluation, in this order, so each algorithm's draw order
+    is fixed by its hooks.
+    """
 
     #: columns appended to the history by this algorithm
     _extra_columns: tuple = ()
@@ -203,8 +240,49 @@ class BaseSwarmOptimizer:
             extra=out.get("extra", {}),
         )
 
-    def _run(self, objective, n_iterations, rng, x0, history, bar):  # pragma: no cover
+    def _run(self, objective, n_iterations, rng, x0, history, bar):
+        """The shared run loop (class docstring); returns the result fields."""
+        state = RunState(objective, n_iterations, rng)
+        x = self._start(state, x0, rng)
+        for k in range(n_iterations):
+            if k > 0:
+                x = self._propose(state, k, rng)
+            ev = self._evaluate(objective, x, rng, need_feature=self._needs_feature(k))
+            speed = ev.speed_mm_s
+            if k == 0:
+                state.best_speed, state.best_x = speed.copy(), x.copy()
+                state.improved = np.ones(state.n_robots, dtype=bool)
+            else:
+                state.improved = speed > state.best_speed
+                state.best_speed, state.best_x = update_personal_best(state.best_speed, state.best_x, speed, x)
+            columns = self._update(state, k, x, ev, rng)
+            history.record(k, x, speed, state.best_speed, state.best_x, **(columns or {}))
+            bar.update()
+        out = {"best_params": state.best_x, "best_speed": state.best_speed}
+        out.update(self._finish(state))
+        return out
+
+    # ----------------------------------------------------------------- hooks
+    def _start(self, state, x0, rng):
+        """Set up the run's state; return the positions of iteration 0 (default ``x0``)."""
+        return x0
+
+    def _propose(self, state, k, rng):  # pragma: no cover
+        """Return the (n, 2) physical positions to try at iteration ``k >= 1``."""
         raise NotImplementedError
+
+    def _needs_feature(self, iteration):
+        """Whether the evaluation of ``iteration`` must measure the sensing feature."""
+        return False
+
+    def _update(self, state, k, x, ev, rng):
+        """React to the evaluation ``ev`` of ``x`` at iteration ``k`` (personal bests already
+        updated); return extra keyword arguments for the history row, or None."""
+        return None
+
+    def _finish(self, state):
+        """Extra result fields (``groups``, ``clustering``, ``extra``) at the end of the run."""
+        return {}
 
     # ----------------------------------------------------------------- utils
     @staticmethod

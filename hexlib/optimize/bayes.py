@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validation import check_choice, check_int
-from .base import BaseSwarmOptimizer, check_space, update_personal_best
+from .base import BaseSwarmOptimizer, check_space
 
 __all__ = ["BayesianSearch", "SAMPLERS"]
 
@@ -54,32 +54,31 @@ class BayesianSearch(BaseSwarmOptimizer):
         sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=self.n_startup)
         return optuna.create_study(direction="maximize", sampler=sampler)
 
-    def _run(self, objective, n_iterations, rng, x0, history, bar):
+    def _start(self, state, x0, rng):
         optuna = _optuna()
         space = self.space
-        n = objective.n_robots
-        active = [j for j in range(2) if space.active[j]]
-        dists = {_NAMES[j]: optuna.distributions.FloatDistribution(float(space.lower[j]), float(space.upper[j]))
-                 for j in active}
-        seeds = rng.integers(0, 2**31 - 1, size=n)
-        studies = [self._make_study(optuna, int(s)) for s in seeds]
-        for study, x in zip(studies, x0):
-            study.enqueue_trial({_NAMES[j]: float(x[j]) for j in active})
-        best_v = best_x = None
-        for k in range(n_iterations):
-            trials = [study.ask(dists) for study in studies]
-            x = np.array([space.fixed_values for _ in range(n)], dtype=float)
-            for i, t in enumerate(trials):
-                for j in active:
-                    x[i, j] = t.params[_NAMES[j]]
-            x = space.enforce(x)
-            v = self._evaluate(objective, x, rng).speed_mm_s
-            for study, t, vi in zip(studies, trials, v):
-                study.tell(t, float(vi))
-            if k == 0:
-                best_v, best_x = v.copy(), x.copy()
-            else:
-                best_v, best_x = update_personal_best(best_v, best_x, v, x)
-            history.record(k, x, v, best_v, best_x)
-            bar.update()
-        return {"best_params": best_x, "best_speed": best_v}
+        state.active = [j for j in range(2) if space.active[j]]
+        state.dists = {
+            _NAMES[j]: optuna.distributions.FloatDistribution(float(space.lower[j]), float(space.upper[j]))
+            for j in state.active
+        }
+        seeds = rng.integers(0, 2**31 - 1, size=state.n_robots)
+        state.studies = [self._make_study(optuna, int(s)) for s in seeds]
+        for study, x in zip(state.studies, x0):
+            study.enqueue_trial({_NAMES[j]: float(x[j]) for j in state.active})
+        return self._ask(state)  # iteration 0 asks the enqueued initial positions
+
+    def _propose(self, state, k, rng):
+        return self._ask(state)
+
+    def _ask(self, state):
+        state.trials = [study.ask(state.dists) for study in state.studies]
+        x = np.array([self.space.fixed_values for _ in range(state.n_robots)], dtype=float)
+        for i, t in enumerate(state.trials):
+            for j in state.active:
+                x[i, j] = t.params[_NAMES[j]]
+        return self.space.enforce(x)
+
+    def _update(self, state, k, x, ev, rng):
+        for study, t, vi in zip(state.studies, state.trials, ev.speed_mm_s):
+            study.tell(t, float(vi))

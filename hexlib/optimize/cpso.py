@@ -141,6 +141,11 @@ class ClusteredParticleSwarm(ParticleSwarm):
         return objective
 
     # hooks ------------------------------------------------------------------
+    def _start(self, state, x0, rng):
+        state.labels = None
+        state.clusterings = []
+        return super()._start(state, x0, rng)
+
     def _is_cluster_iteration(self, iteration):
         if iteration == 0:
             return True
@@ -165,11 +170,11 @@ class ClusteredParticleSwarm(ParticleSwarm):
                 return_details=True,
             )
             if self.grouping == "cluster":
-                state["labels"] = details.labels
+                state.labels = details.labels
             elif self.grouping == "random":  # same group sizes, members by a random permutation
-                state["labels"] = details.labels[state["rng"].permutation(details.labels.shape[0])]
+                state.labels = details.labels[state.rng.permutation(details.labels.shape[0])]
             else:
-                state["labels"] = np.zeros(details.labels.shape[0], dtype=np.int64)
+                state.labels = np.zeros(details.labels.shape[0], dtype=np.int64)
             feat = np.asarray(ev.feature, dtype=float)
             feat = feat[:, None] if feat.ndim == 1 else feat
             n = ev.speed_mm_s.shape[0]
@@ -185,12 +190,12 @@ class ClusteredParticleSwarm(ParticleSwarm):
             for j in range(feat.shape[1]):
                 suffix = "" if feat.shape[1] == 1 else f"_{j}"
                 rec[f"feature_norm{suffix}"] = details.normalized[:, 1 + j]
-            rec["group"] = state["labels"]
-            state.setdefault("clusterings", []).append(pd.DataFrame(rec))
-        return state["labels"]
+            rec["group"] = state.labels
+            state.clusterings.append(pd.DataFrame(rec))
+        return state.labels
 
     def _extra_attraction(self, state, rng, u, best_v, best_u):
-        labels = state["labels"]
+        labels = state.labels
         leader = np.empty(labels.shape[0], dtype=np.int64)
         for gid in np.unique(labels):
             members = np.flatnonzero(labels == gid)
@@ -200,6 +205,6 @@ class ClusteredParticleSwarm(ParticleSwarm):
 
     def _finish(self, state):
         return {
-            "groups": state["labels"].copy(),
-            "clustering": pd.concat(state["clusterings"], ignore_index=True),
+            "groups": state.labels.copy(),
+            "clustering": pd.concat(state.clusterings, ignore_index=True),
         }

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validation import per_parameter
-from .base import BaseSwarmOptimizer, check_space, update_personal_best
+from .base import BaseSwarmOptimizer, check_space
 
 __all__ = ["IndividualAlgorithm"]
 
@@ -94,23 +94,16 @@ class IndividualAlgorithm(_FiniteDifferenceOptimizer):
         self._check_common(alpha, noise, min_delta, max_step, space)
         self.first_step = tuple(per_parameter(first_step, "first_step", low=0.0))
 
-    def _run(self, objective, n_iterations, rng, x0, history, bar):
-        n = objective.n_robots
-        x = x0
-        v = self._evaluate(objective, x, rng).speed_mm_s
-        best_v, best_x = v.copy(), x.copy()
-        history.record(0, x, v, best_v, best_x)
-        bar.update()
-        x_prev = v_prev = None
-        for k in range(1, n_iterations):
-            if k == 1:
-                step = rng.uniform(-1.0, 1.0, size=(n, 2)) * np.asarray(self.first_step)
-            else:
-                step = self._slope_step(v - v_prev, x - x_prev) + self._noise(rng, n)
-            x_new = self._move(x, step)
-            v_new = self._evaluate(objective, x_new, rng).speed_mm_s
-            x_prev, v_prev, x, v = x, v, x_new, v_new
-            best_v, best_x = update_personal_best(best_v, best_x, v, x)
-            history.record(k, x, v, best_v, best_x)
-            bar.update()
-        return {"best_params": best_x, "best_speed": best_v}
+    def _start(self, state, x0, rng):
+        state.x = state.v = state.x_prev = state.v_prev = None
+        return x0
+
+    def _update(self, state, k, x, ev, rng):
+        state.x_prev, state.v_prev, state.x, state.v = state.x, state.v, x, ev.speed_mm_s
+
+    def _propose(self, state, k, rng):
+        if k == 1:
+            step = rng.uniform(-1.0, 1.0, size=(state.n_robots, 2)) * np.asarray(self.first_step)
+        else:
+            step = self._slope_step(state.v - state.v_prev, state.x - state.x_prev) + self._noise(rng, state.n_robots)
+        return self._move(state.x, step)

@@ -18,7 +18,6 @@ always for a single-robot swarm) the slope term is skipped and only noise is app
 
 from __future__ import annotations
 
-from .base import update_personal_best
 from .individual import _FiniteDifferenceOptimizer
 
 __all__ = ["PopulationAlgorithm"]
@@ -43,20 +42,12 @@ class PopulationAlgorithm(_FiniteDifferenceOptimizer):
     ):
         self._check_common(alpha, noise, min_delta, max_step, space)
 
-    def _run(self, objective, n_iterations, rng, x0, history, bar):
-        n = objective.n_robots
-        x = x0
-        v = self._evaluate(objective, x, rng).speed_mm_s
-        best_v, best_x = v.copy(), x.copy()
-        history.record(0, x, v, best_v, best_x)
-        bar.update()
-        for k in range(1, n_iterations):
-            dbar = x.mean(axis=0)
-            vbar = v.mean()
-            step = self._slope_step(vbar - v, dbar[None, :] - x) + self._noise(rng, n)
-            x = self._move(x, step)
-            v = self._evaluate(objective, x, rng).speed_mm_s
-            best_v, best_x = update_personal_best(best_v, best_x, v, x)
-            history.record(k, x, v, best_v, best_x)
-            bar.update()
-        return {"best_params": best_x, "best_speed": best_v}
+    def _update(self, state, k, x, ev, rng):
+        state.x, state.v = x, ev.speed_mm_s
+
+    def _propose(self, state, k, rng):
+        x, v = state.x, state.v
+        dbar = x.mean(axis=0)
+        vbar = v.mean()
+        step = self._slope_step(vbar - v, dbar[None, :] - x) + self._noise(rng, state.n_robots)
+        return self._move(x, step)

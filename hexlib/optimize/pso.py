@@ -71,10 +71,7 @@ class ParticleSwarm(BaseSwarmOptimizer):
         """r in eq. (5): (n, 2) per-dimension draws or (n, 1) scalars broadcast over both dimensions."""
         return rng.random((n, 2) if self.rand == "per_dimension" else (n, 1))
 
-    # hooks for CPSO (per-run state lives in the ``state`` dict) -------------
-    def _needs_feature(self, iteration):
-        return False
-
+    # hooks for CPSO (the group labels and clusterings live on the run state) ----
     def _after_evaluation(self, state, iteration, ev, best_v, best_u):
         """Called after each evaluation; returns the group labels or None."""
         return None
@@ -82,48 +79,34 @@ class ParticleSwarm(BaseSwarmOptimizer):
     def _extra_attraction(self, state, rng, u, best_v, best_u):
         return 0.0
 
-    def _finish(self, state):
-        return {}
+    # run-loop hooks -----------------------------------------------------------
+    def _start(self, state, x0, rng):
+        state.u = self.space.to_unit(x0)  # positions and velocities in unit coordinates
+        state.vel = np.zeros_like(state.u)
+        return x0
 
-    # -----------------------------------------------------------------------
-    def _run(self, objective, n_iterations, rng, x0, history, bar):
+    def _propose(self, state, k, rng):
         space = self.space
-        n = objective.n_robots
-        active = space.active
-        state = {"rng": rng}  # CPSO's random-groups control draws its permutation from the run stream
-        x = x0
-        u = space.to_unit(x)
-        vel = np.zeros_like(u)
-        ev = self._evaluate(objective, x, rng, need_feature=self._needs_feature(0))
-        speed = ev.speed_mm_s
-        best_v, best_u, best_x = speed.copy(), u.copy(), x.copy()
-        groups = self._after_evaluation(state, 0, ev, best_v, best_u)
-        history.record(0, x, speed, best_v, best_x, group=groups)
-        bar.update()
-        for k in range(1, n_iterations):
-            g = best_u[int(np.argmax(best_v))]
-            r1 = self._random_factor(rng, n)
-            r2 = self._random_factor(rng, n)
-            vel = (
-                self.w_inertia * vel
-                + self.w_swarm * r1 * (g[None, :] - u)
-                + self.w_self * r2 * (best_u - u)
-                + self._extra_attraction(state, rng, u, best_v, best_u)
-            )
-            if self.v_max is not None:
-                vel = np.clip(vel, -self.v_max, self.v_max)
-            vel = np.where(active, vel, 0.0)
-            u, vel = space.enforce_unit(u + vel, vel)
-            x = space.enforce(space.from_unit(u))
-            ev = self._evaluate(objective, x, rng, need_feature=self._needs_feature(k))
-            speed = ev.speed_mm_s
-            improved = speed > best_v
-            best_v = np.where(improved, speed, best_v)
-            best_u = np.where(improved[:, None], u, best_u)
-            best_x = np.where(improved[:, None], x, best_x)
-            groups = self._after_evaluation(state, k, ev, best_v, best_u)
-            history.record(k, x, speed, best_v, best_x, group=groups)
-            bar.update()
-        out = {"best_params": best_x, "best_speed": best_v}
-        out.update(self._finish(state))
-        return out
+        n = state.n_robots
+        u, vel, best_v, best_u = state.u, state.vel, state.best_speed, state.best_u
+        g = best_u[int(np.argmax(best_v))]
+        r1 = self._random_factor(rng, n)
+        r2 = self._random_factor(rng, n)
+        vel = (
+            self.w_inertia * vel
+            + self.w_swarm * r1 * (g[None, :] - u)
+            + self.w_self * r2 * (best_u - u)
+            + self._extra_attraction(state, rng, u, best_v, best_u)
+        )
+        if self.v_max is not None:
+            vel = np.clip(vel, -self.v_max, self.v_max)
+        vel = np.where(space.active, vel, 0.0)
+        state.u, state.vel = space.enforce_unit(u + vel, vel)
+        return space.enforce(space.from_unit(state.u))
+
+    def _update(self, state, k, x, ev, rng):
+        if k == 0:
+            state.best_u = state.u.copy()
+        else:
+            state.best_u = np.where(state.improved[:, None], state.u, state.best_u)
+        return {"group": self._after_evaluation(state, k, ev, state.best_speed, state.best_u)}

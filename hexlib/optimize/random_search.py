@@ -9,7 +9,7 @@ budgets random search and PSO start from the same measurements.
 
 from __future__ import annotations
 
-from .base import BaseSwarmOptimizer, check_space, update_personal_best
+from .base import BaseSwarmOptimizer, check_space
 
 __all__ = ["RandomSearch"]
 
@@ -26,17 +26,5 @@ class RandomSearch(BaseSwarmOptimizer):
     def __init__(self, space=None):
         self.space = check_space(space)
 
-    def _run(self, objective, n_iterations, rng, x0, history, bar):
-        n = objective.n_robots
-        x = x0
-        v = self._evaluate(objective, x, rng).speed_mm_s
-        best_v, best_x = v.copy(), x.copy()
-        history.record(0, x, v, best_v, best_x)
-        bar.update()
-        for k in range(1, n_iterations):
-            x = self.space.sample(n, rng)
-            v = self._evaluate(objective, x, rng).speed_mm_s
-            best_v, best_x = update_personal_best(best_v, best_x, v, x)
-            history.record(k, x, v, best_v, best_x)
-            bar.update()
-        return {"best_params": best_x, "best_speed": best_v}
+    def _propose(self, state, k, rng):
+        return self.space.sample(state.n_robots, rng)
