@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 from scipy.stats import spearmanr
 
+from ._validation import check_generator
 from .model.sim import walking_speed
 from .params import LEG_NAMES
 from .sensing import FootPhaseFeature
@@ -152,8 +153,7 @@ def paired_runs(optimizers: dict, swarm, n_iterations: int, rng: np.random.Gener
     from .optimize import initial_positions
     from .optimize.space import SearchSpace
 
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    check_generator(rng)
     n = swarm.n_robots if hasattr(swarm, "n_robots") else len(swarm)
     child = rng.spawn(len(optimizers) + 1)
     init = initial_positions(SearchSpace(), n, child[0])
@@ -333,8 +333,7 @@ def feature_scan_null(details, speed_mm_s=None, measure: str = "z", n_perm: int 
     """
     from scipy.stats import rankdata
 
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator")
+    check_generator(rng)
     v = details.speed_mm_s if speed_mm_s is None else np.asarray(speed_mm_s, float)
     arr = details.phase_mean if stat == "mean" else details.phase_std
     x = arr[:, details.measures.index(measure)].reshape(v.size, -1)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 import tomllib
 from dataclasses import dataclass, field
 from functools import cache
@@ -21,6 +20,8 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+
+from ._validation import check_real_number
 
 #: the parameter files ship inside the package (importlib.resources), so a wheel install works anywhere
 PACKAGE_DATA = resources.files("hexlib") / "data"
@@ -38,16 +39,7 @@ N_LEGS = 6
 
 def _check(name: str, value: float, lo: float, hi: float, *, lo_open=False, hi_open=False) -> None:
     """Raise ValueError unless ``value`` is a finite real number inside the stated interval."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name}={value!r} is invalid: expected a real number in [{lo:g}, {hi:g}]")
-    v = float(value)
-    ok = math.isfinite(v)
-    if ok:
-        ok = (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
-    if not ok:
-        lb = "(" if lo_open else "["
-        rb = ")" if hi_open else "]"
-        raise ValueError(f"{name}={value!r} is invalid: valid range is {lb}{lo:g}, {hi:g}{rb}")
+    check_real_number(name, value, lo, hi, lo_open=lo_open, hi_open=hi_open)
 
 
 def _check_pos(name: str, value: float, hi: float = math.inf) -> None:

@@ -11,7 +11,7 @@ import numbers
 
 import numpy as np
 
-from ._checks import check_real_number
+from ._validation import check_generator, check_real_number
 from .params import N_LEGS, LegVariation, Robot, model_variant, nominal_robot, variance_spec
 
 
@@ -49,8 +49,7 @@ def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base:
         if base is not None or spec is not None:
             raise ValueError("give either variant or base/spec, not both")
         base, spec = model_variant(variant)
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    check_generator(rng)
     if isinstance(n, bool) or not isinstance(n, (numbers.Integral, numbers.Real)) or not math.isfinite(n) \
             or int(n) != n or n < 1:
         raise ValueError(f"n={n!r} is invalid: the number of robots must be an integer >= 1")

@@ -27,7 +27,7 @@ from itertools import product
 import numpy as np
 import pandas as pd
 
-from .._checks import check_in_range
+from .._validation import check_in_range
 from ..params import LEG_NAMES, N_LEGS, TRIPOD, Robot
 from . import beam
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, leg_geometry, leg_modes

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .._checks import check_real_number, param_array
+from .._validation import check_real_number, param_array
 from ..params import LEG_NAMES, Robot
 from . import fast
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, pack

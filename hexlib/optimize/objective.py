@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import param_array
+from .._validation import param_array
 from ._validation import check_generator, check_real
 from .space import DEFAULT_BOUNDS
 

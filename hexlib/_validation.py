@@ -1,0 +1,199 @@
+"""The one home of argument checks (numpy only, no heavy imports).
+
+Every check raises ``ValueError`` whose message names the offending argument, its value and
+the valid range. Two message styles are kept for their callers: the optimisers' style
+(``check_real``, ``check_int``, ``check_choice``: "name must be in [low, high]; got value")
+and the simulator's ("name=value is invalid: valid range is [lo, hi]": ``check_real_number``,
+``check_in_range``, ``param_array``, per robot for arrays). ``check_generator`` is the single
+"rng must be a numpy.random.Generator" check.
+
+``hexlib.optimize._validation`` and ``hexlib._checks`` re-export these names.
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Mapping
+
+import numpy as np
+
+__all__ = [
+    "PARAMETER_NAMES",
+    "auto_progress_allowed",
+    "check_choice",
+    "check_generator",
+    "check_in_range",
+    "check_int",
+    "check_progress",
+    "check_real",
+    "check_real_number",
+    "param_array",
+    "per_parameter",
+]
+
+PARAMETER_NAMES = ("frequency_hz", "duty_cycle")
+
+
+def check_real(value, name, *, low=None, high=None, low_open=False, high_open=False):
+    """Return ``value`` as a float after checking it is a finite real in the range.
+
+    ``low``/``high`` are the bounds (``None`` = unbounded); ``low_open``/``high_open``
+    make the corresponding bound exclusive.
+    """
+    interval = (
+        ("(" if low_open else "[")
+        + ("-inf" if low is None else repr(float(low)))
+        + ", "
+        + ("inf" if high is None else repr(float(high)))
+        + (")" if high_open or high is None else "]")
+    )
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a real number in {interval}; got {value!r}")
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"{name} must be a finite real number in {interval}; got {value!r}")
+    too_low = low is not None and (value <= low if low_open else value < low)
+    too_high = high is not None and (value >= high if high_open else value > high)
+    if too_low or too_high:
+        raise ValueError(f"{name} must be in {interval}; got {value!r}")
+    return value
+
+
+def check_int(value, name, *, low=None, high=None):
+    """Return ``value`` as an int after checking it is an integer in [low, high]."""
+    rng_txt = f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{name} must be an integer in {rng_txt}; got {value!r}")
+    value = int(value)
+    if (low is not None and value < low) or (high is not None and value > high):
+        raise ValueError(f"{name} must be an integer in {rng_txt}; got {value!r}")
+    return value
+
+
+def check_choice(value, name, choices):
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {tuple(choices)}; got {value!r}")
+    return value
+
+
+def check_generator(rng, name="rng"):
+    """Require an explicit :class:`numpy.random.Generator` (never the global state)."""
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(
+            f"{name} must be a numpy.random.Generator, e.g. numpy.random.default_rng(seed); "
+            f"got {type(rng).__name__}"
+        )
+    return rng
+
+
+def auto_progress_allowed() -> bool:
+    """``progress="auto"`` may show a bar unless ``HEXLIB_PROGRESS=0`` (set by make for notebooks run
+    by papermill and nbval, where a bar would only leave stderr noise in the saved outputs)."""
+    import os
+
+    v = os.environ.get("HEXLIB_PROGRESS", "")
+    if v not in ("", "0", "1"):
+        raise ValueError(f"HEXLIB_PROGRESS={v!r}: valid values are '0' (no automatic progress bars) or '1'")
+    return v != "0"
+
+
+def check_progress(progress):
+    if isinstance(progress, (bool, np.bool_)):
+        return bool(progress)
+    if progress == "auto":
+        return "auto"
+    raise ValueError(f"progress must be True, False or 'auto'; got {progress!r}")
+
+
+def per_parameter(value, name, *, low=0.0, low_open=False, allow_none=False):
+    """Normalise a per-parameter setting to a float array ordered (frequency_hz, duty_cycle).
+
+    Accepts a scalar (same value for both), a length-2 sequence in that order, or a
+    mapping with the keys ``frequency_hz`` and ``duty_cycle``.
+    """
+    if value is None:
+        if allow_none:
+            return None
+        raise ValueError(f"{name} must not be None")
+    if isinstance(value, Mapping):
+        unknown = set(value) - set(PARAMETER_NAMES)
+        missing = set(PARAMETER_NAMES) - set(value)
+        if unknown or missing:
+            raise ValueError(
+                f"{name} as a mapping needs exactly the keys {PARAMETER_NAMES}; "
+                f"got {sorted(map(str, value))}"
+            )
+        items = [value[p] for p in PARAMETER_NAMES]
+    elif isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)):
+        items = [value, value]
+    else:
+        try:
+            items = list(value)
+        except TypeError:
+            raise ValueError(
+                f"{name} must be a number, a pair (frequency_hz, duty_cycle) or a mapping; "
+                f"got {value!r}"
+            ) from None
+        if len(items) != 2:
+            raise ValueError(
+                f"{name} must have 2 entries ordered (frequency_hz, duty_cycle); got {value!r}"
+            )
+    out = np.array(
+        [
+            check_real(v, f"{name}[{p!r}]", low=low, low_open=low_open)
+            for v, p in zip(items, PARAMETER_NAMES)
+        ],
+        dtype=float,
+    )
+    return out
+
+
+# ----------------------------------------------------------------- simulator-style checks
+
+
+def check_in_range(name, a, lo, hi, *, lo_open=False, hi_open=False):
+    """Return ``a`` unless an entry is non-finite or outside the range; the error names ``name[i]``."""
+    bad = ~np.isfinite(a)
+    bad |= (a <= lo) if lo_open else (a < lo)
+    bad |= (a >= hi) if hi_open else (a > hi)
+    if bad.any():
+        idx = np.flatnonzero(bad)
+        i = int(idx[0])
+        lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
+        more = f"; {idx.size} entries are invalid: {idx[:10].tolist()}" if idx.size > 1 else ""
+        raise ValueError(f"{name}[{i}]={float(a[i])!r} is invalid: {name} must be finite and within "
+                         f"{lb}{lo:g}, {hi:g}{rb}{more}")
+    return a
+
+
+def param_array(value, name, n, lo, hi, *, lo_open=False, hi_open=False) -> np.ndarray:
+    """``value`` (a scalar or shape ``(n,)``) as a new float array of shape ``(n,)``, range-checked."""
+    if value is None or isinstance(value, (str, bytes, bool)):
+        raise ValueError(f"{name}={value!r} is not a number: expected a number in [{lo:g}, {hi:g}] "
+                         "or an array of them (one per robot)")
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={value!r} is not numeric: expected a number or an array of numbers") from None
+    if a.ndim > 0 and any(v is None or isinstance(v, (str, bytes, bool)) for v in np.ravel(np.asarray(value, dtype=object))):
+        raise ValueError(f"{name} holds a non-number ({value!r}): expected numbers in [{lo:g}, {hi:g}]")
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    elif a.shape != (n,):
+        raise ValueError(f"{name} has shape {a.shape}; it must be a scalar or have shape ({n},) (one per robot)")
+    return check_in_range(name, a, lo, hi, lo_open=lo_open, hi_open=hi_open)
+
+
+def check_real_number(name: str, value, lo: float, hi: float, unit: str = "", *, lo_open=False,
+                      hi_open=False) -> float:
+    """``value`` as a float if it is a real number (not bool, str or None) in [lo, hi] (ends open on
+    request); else a ValueError naming the parameter, the value and the range."""
+    u = f" {unit}" if unit else ""
+    interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name}={value!r} is not a number: valid range is {interval}{u}")
+    v = float(value)
+    ok = np.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+    if not ok:
+        raise ValueError(f"{name}={value!r} is invalid: valid range is {interval}{u}")
+    return v
