@@ -18,7 +18,8 @@ from hexlib.params import (
     provenance,
 )
 
-TAG = re.compile(r"^\s*(\[(R|P|I)\]|ASSUMPTION\b|standard\b)")
+# [R] read in a source, [P] paper, [I] inferred, ASSUMPTION, CALIBRATED (to a pre-registered target), standard
+TAG = re.compile(r"^\s*(\[(R|P|I)\]|ASSUMPTION\b|CALIBRATED\b|standard\b)")
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +37,7 @@ def test_nominal_robot_loads(robot):
     assert robot.leg.alpha_rad == pytest.approx(math.radians(10.0))
     assert robot.leg.beta_rad == pytest.approx(math.radians(15.0))
     assert robot.piezo.d31_m_per_v == pytest.approx(-190e-12)
-    assert robot.drive.voltage_v == 100.0
+    assert robot.drive.voltage_v == 115.0  # calibrated-v1 (notebook 03); uncalibrated-v1 had 100 V
     assert robot.gravity_m_s2 == 9.81
 
 
@@ -46,7 +47,7 @@ def test_every_number_has_a_tagged_source():
     for row in rows:
         src = row["source"]
         assert isinstance(src, str) and src.strip(), row
-        assert TAG.match(src), f"{row['section']}.{row['key']}: source {src!r} lacks a [R]/[P]/[I]/ASSUMPTION tag"
+        assert TAG.match(src), f"{row['section']}.{row['key']}: source {src!r} lacks a [R]/[P]/[I]/ASSUMPTION/CALIBRATED tag"
     # the file itself: every entry is a table with exactly a value and a source
     with open(params.NOMINAL_FILE, "rb") as fh:
         raw = tomllib.load(fh)
@@ -238,7 +239,7 @@ def test_dataclasses_are_frozen(robot, part, field):
 def test_replace_returns_new_robot_and_keeps_original(robot):
     r2 = robot.replace(drive=Drive(voltage_v=50.0), label="half")
     assert r2.drive.voltage_v == 50.0 and r2.label == "half"
-    assert robot.drive.voltage_v == 100.0 and robot.label == "nominal"
+    assert robot.drive.voltage_v == 115.0 and robot.label == "nominal"
     assert r2 != robot
     assert r2.leg is robot.leg
 
