@@ -295,9 +295,19 @@ def _bootstrap(n_units: int, statistic, rng):
     of a whole resample (a settling iteration of a mean curve, a median)."""
     if n_units < 3:
         return np.nan, np.nan
-    res = stats.bootstrap((np.arange(n_units),), lambda idx: float(statistic(np.asarray(idx, dtype=np.int64))),
-                          vectorized=False, n_resamples=2000, method="percentile", random_state=rng)
-    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+    import warnings
+
+    with warnings.catch_warnings():
+        # a statistic that takes one value on every resample (e.g. a settling iteration that never moves)
+        # has a zero-width interval; scipy warns and returns NaN, we return that value
+        warnings.simplefilter("ignore", stats.DegenerateDataWarning)
+        res = stats.bootstrap((np.arange(n_units),), lambda idx: float(statistic(np.asarray(idx, dtype=np.int64))),
+                              vectorized=False, n_resamples=2000, method="percentile", random_state=rng)
+    lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
+    dist = np.asarray(res.bootstrap_distribution, float)
+    if (np.isnan(lo) or np.isnan(hi)) and np.all(dist == dist[0]):
+        return float(dist[0]), float(dist[0])
+    return lo, hi
 
 
 def _at(table, label, iteration, metric="mean_speed_mm_s"):
