@@ -382,4 +382,4 @@ def test_drive_shift_setting_reaches_the_kernel():
     rc = r.replace(drive=r.drive.__class__(voltage_v=100.0, tripod_shift="complement"))
     P, *_ = assemble.pack([r, rc], np.array([500.0, 500.0]), np.array([0.5, 0.5]), None, 0.02)
     assert P[0, eq.P_SHIFT] == 0.0 and P[1, eq.P_SHIFT] == 1.0
-    assert P[0, eq.P_TON] == 0.02 and P[0, eq.P_V0] == 100.0
+    assert P[0, eq.P_TON] == 0.02 and P[0, eq.P_V0] == 115.0  # the calibrated drive amplitude

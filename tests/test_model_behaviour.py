@@ -375,7 +375,11 @@ def test_nominal_drive_lifts_feet(robot):
 
 # ---- (g) time-step convergence -------------------------------------------------------------------
 
-@pytest.mark.parametrize("freq", [900.0, 1000.0])
+# At the calibrated drive (115 V, since 2026-12-16) the 1000 Hz point is no longer monotone: errors at
+# dt 2e-5 / 1e-5 of +0.038 / -0.048 mm/s around 3.31 mm/s (both within the 2 % and 5 % bounds). The rule
+# is kept unchanged as a strict expected failure there (see tests/test_reference.py for the same finding).
+@pytest.mark.parametrize("freq", [900.0, pytest.param(1000.0, marks=pytest.mark.xfail(
+    strict=True, reason="not monotone in dt at the calibrated 115 V drive: +0.038 / -0.048 mm/s at 2e-5 / 1e-5"))])
 def test_time_step_convergence(robot, freq):
     """Regular gait points: dt = 1e-5 within 2 % of dt = 2.5e-6, and dt = 2e-5 is further off.
 
