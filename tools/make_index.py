@@ -30,7 +30,7 @@ HEADLINE = {
     "00": "00_speed_sweep.png", "01": "01_landscape_nominal.png", "02": "02_phase_plots.png",
     "03": "03_fig10_calibrated.png", "04": "04_individual_2param.png", "05": "05_sa_vs_pso.png",
     "06": "06_pso_vs_cpso.png", "07": "07_statistics.png", "08": "08_diversity.png", "09": "09_reclustering.png",
-    "10": "10_sensing.png", "11": "11_noise.png", "12": "12_sensitivity.png",
+    "10": "10_sensing.png", "11": "11_noise.png", "12": "12_sensitivity.png", "13": "13_fig10_bands.png",
 }
 
 

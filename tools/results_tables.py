@@ -52,6 +52,16 @@ def calibration_rows():
     return rows
 
 
+def _size_text(size: str) -> str:
+    """'200' -> '200 robots', '200 vs random' -> '200 robots, vs random groups', '200 simulator' -> ..."""
+    if " vs " in size:
+        n, ctrl = size.split(" vs ", 1)
+        return f"{n} robots, vs {'random groups' if ctrl == 'random' else ctrl}"
+    if size.endswith(" simulator"):
+        return f"{size.split()[0]} robots, simulator in the loop"
+    return f"{size} robots"
+
+
 def claims_rows():
     """Every claim of data/claims.toml with its frozen rule and verdict (notebook 13), and the verdict of the
     same rule on the model before calibration (sensitivity)."""
@@ -70,7 +80,7 @@ def claims_rows():
         u_r = before.get((r["claim"], "50" if size in ("200", "50") else size))
         ub = "—" if u_r is None else f"{u_r['verdict']}: {u_r['ours']}"
         role = "calibration target: reported, not evidence" if r["role"].startswith("calibration") else r["role"]
-        rows.append((f"{r['paper']} ({r['where']}) — {size} robots", ours,
+        rows.append((f"{r['paper']} ({r['where']}) — {_size_text(size)}", ours,
                      f"**{r['verdict']}**{ph}", f"{role}; rule: {r['rule']}", ub))
     return rows
 
