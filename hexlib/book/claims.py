@@ -42,10 +42,9 @@ def differences_figure(diffs: pd.DataFrame, title: str, xlabel: str = "differenc
     d = diffs.iloc[::-1].reset_index(drop=True)
     fig, ax = plt.subplots(figsize=(7.5, 0.38 * len(d) + 1.2))
     y = np.arange(len(d))
-    err = np.vstack([d["diff"] - d["ci_lo"], d["ci_hi"] - d["diff"]])
-    colours = np.where(d["ci_lo"] > 0, "tab:green", np.where(d["ci_hi"] < 0, "tab:red", "0.4"))
-    ax.errorbar(d["diff"], y, xerr=err, fmt="none", ecolor=colours, capsize=3)
-    ax.scatter(d["diff"], y, c=colours, zorder=3)
+    for yi, r in zip(y, d.itertuples()):
+        colour = "tab:green" if r.ci_lo > 0 else ("tab:red" if r.ci_hi < 0 else "0.4")
+        ax.errorbar([r.diff], [yi], xerr=[[r.diff - r.ci_lo], [r.ci_hi - r.diff]], fmt="o", color=colour, capsize=3)
     ax.axvline(0, color="k", lw=0.8)
     ax.set_yticks(y, [f"{b}  -  {a}" for a, b in zip(d["a"], d["b"])], fontsize=8)
     ax.set_xlabel(xlabel)
