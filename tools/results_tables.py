@@ -175,8 +175,9 @@ def findings_rows():
     rd = _csv("13_readings.csv")
     if g is not None and rd is not None:
         per = g.groupby(["label", "seed"], sort=False)["size"].agg(groups="count", singletons=lambda x: int((x == 1).sum()))
-        parts = [f"{lab}: {v['groups'].mean():.1f} groups, {v['singletons'].mean():.1f} singletons"
-                 for lab, v in per.groupby(level=0, sort=False)]
+        parts = [f"{lab}: {v['groups'].mean():.1f} [{v['groups'].mean() - _t_half(v['groups'].to_numpy()):.1f}, "
+                 f"{v['groups'].mean() + _t_half(v['groups'].to_numpy()):.1f}] groups, "
+                 f"{v['singletons'].mean():.1f} singletons" for lab, v in per.groupby(level=0, sort=False)]
         rows.append(("How do the readings of the clustering group 200 robots? (iteration 0, mean per swarm)",
                      "; ".join(parts), "13"))
         big = max(int(x.split("@")[1]) for x in rd["a"])
