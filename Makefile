@@ -169,7 +169,7 @@ calibration: $(STAMP) ## Run the pre-registered calibration (data/calibration.to
 	for st in screen refine confirm heldout; do $(BIN)/python -m hexlib.calibration run $$st; done
 	for st in screen refine confirm heldout; do $(BIN)/python -m hexlib.calibration run $$st --amendment 1; done
 
-claims: $(STAMP) ## Simulator-in-the-loop Fig. 10 swarms of the claims (fresh robots) -> data/claims/ (~30 min on 2 cores, resumable)
+claims: $(STAMP) ## Simulator-in-the-loop Fig. 10 swarms of the claims (fresh robots) -> data/claims/ (30-60 min on 2 cores, resumable)
 	$(BIN)/python -m hexlib.claims simulate
 
 # CITATION.cff is validated with cffconvert, which pins jsonschema < 4 (the notebook stack needs >= 4),

@@ -77,7 +77,7 @@ def claims_rows():
         if isinstance(r.get("overlap"), float) and not math.isnan(r["overlap"]) and r["overlap"] > 0:
             ours += f"; swarm overlap {r['overlap']:.2f}"
         ph = "" if math.isnan(r["p_holm"]) else f" (Holm p {r['p_holm']:.2g})"
-        u_r = before.get((r["claim"], "50" if size in ("200", "50") else size))
+        u_r = before.get((r["claim"], size))  # the same swarm size only (the old pool holds 160 robots)
         ub = "—" if u_r is None else f"{u_r['verdict']}: {u_r['ours']}"
         role = "calibration target: reported, not evidence" if r["role"].startswith("calibration") else r["role"]
         rows.append((f"{r['paper']} ({r['where']}) — {_size_text(size)}", ours,
