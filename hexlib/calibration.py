@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .experiments import FAST_MM_S, SLOW_MM_S
 from .optimize import ParticleSwarm
 from .optimize.space import SearchSpace, initial_positions
 from .params import DATA_DIR, knob_setting
@@ -103,8 +104,8 @@ def _iteration_summary(history: pd.DataFrame, current: str = "speed_mm_s") -> pd
     return pd.DataFrame({
         "mean_speed_mm_s": g[current].mean(),
         "mean_best_speed_mm_s": g["best_speed_mm_s"].mean(),
-        "frac_slow": g["speed_mm_s"].apply(lambda s: float(np.mean(s < 2.0))),
-        "frac_fast": g["speed_mm_s"].apply(lambda s: float(np.mean(s > 5.0))),
+        "frac_slow": g["speed_mm_s"].apply(lambda s: float(np.mean(s < SLOW_MM_S))),
+        "frac_fast": g["speed_mm_s"].apply(lambda s: float(np.mean(s > FAST_MM_S))),
     }).reset_index()
 
 

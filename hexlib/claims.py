@@ -190,7 +190,7 @@ def fresh_simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame
     """
     from .calibration import _iteration_summary
     from .optimize import ClusteredParticleSwarm, ParticleSwarm, RobotSwarmObjective, SearchSpace, initial_positions
-    from .sensing import FootPhaseFeature
+    from .studies import PAPER_SENSOR
     from .swarm import sample_swarm
 
     check_generator(rng)
@@ -205,7 +205,7 @@ def fresh_simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame
     if algorithm == "pso":
         objective, opt = RobotSwarmObjective(robots), ParticleSwarm()
     else:
-        objective = RobotSwarmObjective(robots, feature=FootPhaseFeature("z", leg=2, phase_deg=340.0))
+        objective = RobotSwarmObjective(robots, feature=PAPER_SENSOR)
         opt = ClusteredParticleSwarm()
     res = opt.run(objective, n_iter, rng=run_rng, init=init, progress=False)
     out = _iteration_summary(res.history)
@@ -260,15 +260,14 @@ def load_simulator_table(directory: Path | str | None = None) -> pd.DataFrame:
 # ---------------------------------------------------------------------------------------- statistics
 def settling_iteration(curve, reference: int | None = None, band: float = BAND) -> int:
     """First iteration from which every later value stays within ``band`` of the value at ``reference``
-    (default: the last iteration)."""
+    (default: the last iteration); values after ``reference`` are ignored."""
+    from .experiments import iterations_to_steady_state
+
     y = np.asarray(curve, dtype=float)
     if y.ndim != 1 or y.size == 0 or not np.all(np.isfinite(y)):
         raise ValueError(f"curve must be a finite 1-D sequence; got shape {y.shape}")
     ref = y.size - 1 if reference is None else check_int(reference, "reference", low=0, high=y.size - 1)
-    y = y[: ref + 1]
-    outside = np.abs(y - y[ref]) > band * abs(y[ref])
-    bad = np.flatnonzero(outside)
-    return 0 if bad.size == 0 else int(bad[-1] + 1)
+    return iterations_to_steady_state(y[: ref + 1], rel_tol=band)
 
 
 def holm(pvalues) -> np.ndarray:

@@ -38,6 +38,7 @@ import pandas as pd
 from scipy import stats
 
 from .atlas import CHANNEL_NAMES, AtlasObjective, load_atlas
+from .experiments import FAST_MM_S, SLOW_MM_S
 from .optimize import (
     BayesianSearch,
     ClusteredParticleSwarm,
@@ -54,19 +55,20 @@ from .optimize.annealing import PROPOSALS
 from .optimize.clustering import METHODS, NORMALIZATIONS
 from .optimize.cpso import GROUPINGS
 from .optimize.pso import RAND_MODES
+from .sensing import FootPhaseFeature
 from .statistics import bootstrap_mean_ci, t_band, wilson_interval
 
 __all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "make_optimizer", "final_values",
            "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE", "run_study",
-           "paired_table", "STUDY_VERSION", "initial_grouping_quality", "run_detail", "SLOW_MM_S", "FAST_MM_S"]
+           "paired_table", "STUDY_VERSION", "initial_grouping_quality", "run_detail",
+           "PAPER_SENSOR"]
 
 ALGORITHMS = ("pso", "cpso", "sa", "random", "individual", "population", "bayes")
 
-#: the paper's speed classes (Sec. III-B): slow below, fast above (mm/s)
-SLOW_MM_S, FAST_MM_S = 2.0, 5.0
-
-#: the sensing channel chosen in notebook 02 (mean foot height of L3 at 340 deg)
+#: the sensing channel chosen in notebook 02 (mean foot height of L3 at 340 deg), and the same feature
+#: as the simulator measures it (for runs with the simulator in the loop)
 PAPER_FEATURE = "z_L3_340"
+PAPER_SENSOR = FootPhaseFeature("z", leg=2, phase_deg=340.0)
 _FOOT_CHANNELS = tuple(c for c in CHANNEL_NAMES if c not in ("contact_fraction", "mean_height_m"))
 
 #: sensing variant -> (feature given to the objective, w_ss); "none" means plain PSO (no clustering)
@@ -170,15 +172,12 @@ def run_detail(config: dict, rng: np.random.Generator, simulator: bool = False):
     if simulator:
         from .atlas import pool_robots
         from .optimize import RobotSwarmObjective
-        from .sensing import FootPhaseFeature
-
         if config["noise_mm_s"] != 0:
             raise ValueError("simulator_cell supports noise_mm_s = 0 only (scores need the true speed)")
         if cpso and config["sensing"] not in ("feature", "speed"):
             raise ValueError(f"simulator_cell: sensing={config['sensing']!r} is atlas-only; use 'feature' or 'speed'")
         pool = pool_robots(config["pool"])
-        # the simulator's version of the atlas channel PAPER_FEATURE (mean z of L3 at 340 deg)
-        feature = FootPhaseFeature("z", leg=2, phase_deg=340.0) if cpso else None
+        feature = PAPER_SENSOR if cpso else None
         objective = RobotSwarmObjective([pool[i] for i in robots], feature=feature)
     else:
         feature = SENSING[config["sensing"]][0] if cpso else None

@@ -265,19 +265,20 @@ def cluster_with_max_group(
         # the full tree, so that consecutive ones are tree neighbours (a tie-split chain leaves
         # singletons both inside split nodes and as roots of the cut)
         position = np.empty(n, dtype=np.int64)
-        position[_leaves_in_order(2 * n - 2, children, n, coords)] = np.arange(n)
+        position[_leaves(2 * n - 2, children, n, _node_means(coords, children, n))] = np.arange(n)
         fragments.sort(key=lambda node: position[_leaves(node, children, n)].min())
         groups = _pack(fragments, size, max_group)
     elif pack:
         # a cut the caller asked for is kept: pack only the fragments of each split root
         groups = []
+        mean = _node_means(coords, children, n)
         for root in roots:
             leaves = set(_leaves(root, children, n).tolist())
             own = [f for f in fragments if int(_leaves(f, children, n)[0]) in leaves]
             if len(own) == 1:
                 groups.append(own)
                 continue
-            position = {leaf: i for i, leaf in enumerate(_leaves_in_order(root, children, n, coords).tolist())}
+            position = {leaf: i for i, leaf in enumerate(_leaves(root, children, n, mean).tolist())}
             own.sort(key=lambda node: min(position[leaf] for leaf in _leaves(node, children, n).tolist()))
             groups.extend(_pack(own, size, max_group))
     else:
@@ -294,37 +295,31 @@ def cluster_with_max_group(
     return labels
 
 
-def _leaves_in_order(node, children, n, coords):
-    """Leaves under ``node`` in a canonical dendrogram order: at every merge the child whose leaves have
-    the smaller mean coordinates (speed first) comes first, so the order depends on the data, not on
-    the row order (scikit-learn's left/right is arbitrary)."""
+def _node_means(coords, children, n):
+    """Mean coordinates of the leaves under every tree node (leaves first, then merge i as node n + i)."""
     total = np.zeros((2 * n - 1, coords.shape[1]))
     count = np.ones(2 * n - 1)
     total[:n] = coords
     for i, (a, b) in enumerate(children):
         total[n + i] = total[a] + total[b]
         count[n + i] = count[a] + count[b]
-    mean = total / count[:, None]
+    return total / count[:, None]
+
+
+def _leaves(node, children, n, mean=None):
+    """Leaves under ``node``. With ``mean`` (:func:`_node_means`) in a canonical dendrogram order: at every
+    merge the child whose leaves have the smaller mean coordinates (speed first) comes first, so the order
+    depends on the data, not on the row order (scikit-learn's left/right is arbitrary)."""
     out, stack = [], [node]
     while stack:
         m = stack.pop()
         if m < n:
             out.append(m)
         else:
-            a, b = children[m - n]
-            first, second = (a, b) if tuple(mean[a]) <= tuple(mean[b]) else (b, a)
+            first, second = children[m - n]
+            if mean is not None and tuple(mean[first]) > tuple(mean[second]):
+                first, second = second, first
             stack.extend((second, first))
-    return np.array(out, dtype=np.int64)
-
-
-def _leaves(node, children, n):
-    out, stack = [], [node]
-    while stack:
-        m = stack.pop()
-        if m < n:
-            out.append(m)
-        else:
-            stack.extend(children[m - n])
     return np.array(out, dtype=np.int64)
 
 
