@@ -29,15 +29,14 @@ import numpy as np
 
 import hexlib
 from hexlib.model.reference import reference_walking_speed
-from hexlib.model.sim import SimSettings, _prepare, timeline
+from hexlib.model.sim import SimSettings, step_counts
 
 TARGETS = {"trial_ms": "<= 8", "batch200_s": "<= 1.0", "cpso200x50_s": "<= 60", "speedup_vs_reference": ">= 100",
            "us_per_robot_step": "", "peak_rss_mb": ""}
 
 
 def steps_of(robots, f, d, s):
-    *_, dt, _P, _L, _T, _Y = _prepare(robots, f, d, s)
-    return int(timeline(np.asarray(f, float) * np.ones(len(robots)), dt, s).n_steps.sum())
+    return int(step_counts(robots, f, d, settings=s).sum())
 
 
 def best_of(fn, repeats):

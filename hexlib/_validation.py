@@ -6,8 +6,6 @@ the valid range. Two message styles are kept for their callers: the optimisers' 
 and the simulator's ("name=value is invalid: valid range is [lo, hi]": ``check_real_number``,
 ``check_in_range``, ``param_array``, per robot for arrays). ``check_generator`` is the single
 "rng must be a numpy.random.Generator" check.
-
-``hexlib.optimize._validation`` and ``hexlib._checks`` re-export these names.
 """
 
 from __future__ import annotations
@@ -27,6 +25,7 @@ __all__ = [
     "check_progress",
     "check_real",
     "check_real_number",
+    "grid_axis",
     "param_array",
     "per_parameter",
 ]
@@ -181,6 +180,20 @@ def param_array(value, name, n, lo, hi, *, lo_open=False, hi_open=False) -> np.n
         a = np.full(n, float(a))
     elif a.shape != (n,):
         raise ValueError(f"{name} has shape {a.shape}; it must be a scalar or have shape ({n},) (one per robot)")
+    return check_in_range(name, a, lo, hi, lo_open=lo_open, hi_open=hi_open)
+
+
+def grid_axis(name: str, value, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> np.ndarray:
+    """A grid axis: a scalar or a non-empty 1-d sequence of finite numbers in [lo, hi] (ends open on
+    request), as a 1-d float array."""
+    if value is None or isinstance(value, (str, bytes, bool)):
+        raise ValueError(f"{name}={value!r} is not a number: expected a number in [{lo:g}, {hi:g}] or a 1-d sequence")
+    try:
+        a = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={value!r} is invalid: expected a number or a 1-d sequence of numbers") from None
+    if a.ndim != 1 or a.size == 0:
+        raise ValueError(f"{name} must be a scalar or a non-empty 1-d sequence, got shape {a.shape}")
     return check_in_range(name, a, lo, hi, lo_open=lo_open, hi_open=hi_open)
 
 

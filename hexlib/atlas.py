@@ -37,14 +37,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .optimize._validation import check_generator, check_int, check_real
-from .optimize.objective import SwarmObjective, _as_param_array
+from ._validation import check_generator, check_int, check_real, param_array
+from .optimize.objective import SwarmObjective
 from .optimize.space import DEFAULT_BOUNDS
+from .sensing import FootPhaseFeature, chosen_feature
 
 __all__ = [
     "ATLAS_FREQS_HZ", "ATLAS_DUTIES", "POOLS", "CHANNELS", "Atlas", "AtlasObjective",
     "load_atlas", "build_atlas", "save_atlas", "synthetic_atlas", "hidden_parameters", "atlas_path",
-    "AtlasError", "StaleAtlasError", "pool_digest", "check_atlas",
+    "AtlasError", "StaleAtlasError", "pool_digest", "check_atlas", "fidelity_check",
 ]
 
 
@@ -77,67 +78,62 @@ POOL_VARIANTS = {"d1.0-uncal": "uncalibrated-v1"}
 
 @dataclass(frozen=True)
 class Channel:
-    """One stored sensing channel: a foot measure at a phase (see :mod:`hexlib.sensing`) or a scalar."""
+    """One stored sensing channel: a :class:`hexlib.sensing.FootPhaseFeature` or a scalar of SpeedDetails.
 
-    name: str
-    measure: str | None = None   # "z", "x", "vz", "vx" (foot relative to the body) or None for a scalar
-    leg: int = 0
-    phase_deg: float = 0.0
-    stat: str = "mean"
+    Its name derives from what it is: the feature's ``channel_name`` (e.g. ``"z_L3_340"``) or the
+    scalar's attribute name (e.g. ``"contact_fraction"``).
+    """
+
+    feature: FootPhaseFeature | None = None
     scalar: str | None = None    # attribute of SpeedDetails, e.g. "contact_fraction"
+
+    def __post_init__(self):
+        if (self.feature is None) == (self.scalar is None):
+            raise ValueError("a Channel is either a feature or a scalar: give exactly one of feature=, scalar=")
+
+    @property
+    def name(self) -> str:
+        return self.scalar if self.feature is None else self.feature.channel_name
 
     def __call__(self, details) -> np.ndarray:
         if self.scalar is not None:
             return np.asarray(getattr(details, self.scalar), dtype=float)
-        return details.feature(self.measure, self.leg, self.phase_deg, self.stat)
+        return self.feature(details)
+
+    def record(self) -> str:
+        """What the atlas digest stores of this channel (the form the stored atlases were stamped with)."""
+        f = self.feature or FootPhaseFeature(measure="z", leg=0, phase_deg=0.0)
+        measure = None if self.feature is None else f.measure
+        return (f"Channel(name={self.name!r}, measure={measure!r}, leg={f.leg!r}, phase_deg={f.phase_deg!r}, "
+                f"stat={f.stat!r}, scalar={self.scalar!r})")
 
 
 def _channels():
-    from .params import LEG_NAMES
-
-    ch = [Channel(f"z_{LEG_NAMES[i]}_340", "z", i, 340.0) for i in range(6)]
-    ch += [Channel(f"z_L3_{p}", "z", 2, float(p)) for p in (0, 90, 180, 270)]
-    ch += [Channel(f"{m}_L3_{p}", m, 2, float(p)) for m in ("vz", "vx") for p in (340, 90)]
-    ch += [Channel("zstd_L3_340", "z", 2, 340.0, stat="std")]
-    ch += [Channel("contact_fraction", scalar="contact_fraction"),
-           Channel("mean_height_m", scalar="mean_height_m")]
+    z = FootPhaseFeature
+    ch = [Channel(z("z", i, 340.0)) for i in range(6)]
+    ch += [Channel(z("z", 2, float(p))) for p in (0, 90, 180, 270)]
+    ch += [Channel(z(m, 2, float(p))) for m in ("vz", "vx") for p in (340, 90)]
+    ch += [Channel(z("z", 2, 340.0, stat="std"))]
+    if Channel(chosen_feature()) not in ch:  # the studies' feature is always stored
+        ch.append(Channel(chosen_feature()))
+    ch += [Channel(scalar="contact_fraction"), Channel(scalar="mean_height_m")]
     return tuple(ch)
 
 
-#: the sensing channels stored per node (SI units: m, m/s, fraction); z_L3_340 is notebook 02's choice
+#: the sensing channels stored per node (SI units: m, m/s, fraction); they include the chosen feature
 CHANNELS = _channels()
 CHANNEL_NAMES = tuple(c.name for c in CHANNELS)
 
 
 # ---------------------------------------------------------------------------- hidden parameters
 def hidden_parameters(robots) -> tuple[np.ndarray, tuple]:
-    """The robots' true fabrication/terrain parameters as a matrix ``(n, 45)`` plus column names.
+    """:meth:`hexlib.params.Robot.hidden_parameters` of every robot as a matrix ``(n, k)`` plus column names.
 
     These are what the robot cannot sense: the upper bound of the sensing study clusters on them.
     """
-    import math
-
-    rows, names = [], None
-    for r in robots:
-        v, t, b = r.variation, r.terrain, r.body
-        cols = {}
-        for fld in ("ei_scale", "foot_mass_scale", "alpha_offset_rad", "beta_offset_rad", "gain_scale",
-                    "damping_scale", "root_height_offset_m"):
-            for i, x in enumerate(getattr(v, fld)):
-                cols[f"{fld}[{i}]"] = float(x)
-        cols["chassis_mass_kg"] = b.chassis_mass_kg
-        cols["com_offset_x_m"] = b.com_offset_x_m
-        cols["com_offset_y_m"] = b.com_offset_y_m
-        cols["mu_static"] = t.mu_static
-        cols["mu_kinetic"] = t.mu_kinetic
-        cols["restitution"] = t.restitution
-        cols["log10_normal_stiffness"] = math.log10(t.normal_stiffness_n_m)
-        cols["slope_rad"] = t.slope_rad
-        cols["roughness_rms_m"] = t.roughness_rms_m
-        cols["roughness_corr_m"] = t.roughness_corr_m
-        names = tuple(cols)
-        rows.append(list(cols.values()))
-    return np.asarray(rows, dtype=float), names
+    rows = [r.hidden_parameters() for r in robots]
+    names = tuple(rows[0]) if rows else None
+    return np.asarray([list(d.values()) for d in rows], dtype=float), names
 
 
 # ---------------------------------------------------------------------------- building
@@ -206,7 +202,7 @@ def pool_inputs(pool: str) -> dict:
         "model_version": MODEL_VERSION,
         "settings": repr(SimSettings()), "atlas_version": ATLAS_VERSION,
         "frequency_hz": ATLAS_FREQS_HZ.tolist(), "duty_cycle": ATLAS_DUTIES.tolist(),
-        "channels": [repr(c) for c in CHANNELS],
+        "channels": [c.record() for c in CHANNELS],
     }
 
 
@@ -481,7 +477,12 @@ def content_digest(atlas: Atlas) -> str:
 
 # ---------------------------------------------------------------------------- objective
 def _bilinear(grid_f, grid_d, table, f, d):
-    """Bilinear interpolation of table[r, fi, di, ...] at (f[r], d[r]) for r = 0..n-1."""
+    """Bilinear interpolation of table[r, fi, di, ...] at (f[r], d[r]) for r = 0..n-1.
+
+    Kept by hand rather than ``scipy.interpolate.RegularGridInterpolator`` over (robot, f, d): that
+    agrees to 1 ulp but not bit for bit (11 of 50 random queries on d1.0 differ by <= 9e-16 mm/s),
+    and every stored study result was computed with this arithmetic.
+    """
     fi = np.clip(np.searchsorted(grid_f, f, side="right") - 1, 0, grid_f.size - 2)
     di = np.clip(np.searchsorted(grid_d, d, side="right") - 1, 0, grid_d.size - 2)
     tf = (f - grid_f[fi]) / (grid_f[fi + 1] - grid_f[fi])
@@ -571,8 +572,8 @@ class AtlasObjective(SwarmObjective):
     def true_speed(self, frequency_hz, duty_cycle) -> np.ndarray:
         """Noise-free speed at the given parameters (not counted as trials: for scoring only)."""
         n = self.n_robots
-        f = _as_param_array(frequency_hz, "frequency_hz", n, self.bounds["frequency_hz"])
-        d = _as_param_array(duty_cycle, "duty_cycle", n, self.bounds["duty_cycle"])
+        f = param_array(frequency_hz, "frequency_hz", n, *self.bounds["frequency_hz"])
+        d = param_array(duty_cycle, "duty_cycle", n, *self.bounds["duty_cycle"])
         return _bilinear(self.atlas.frequency_hz, self.atlas.duty_cycle, self._speed_table, f, d)
 
     def _speed(self, frequency_hz, duty_cycle, need_feature):
@@ -593,6 +594,26 @@ class AtlasObjective(SwarmObjective):
     def __repr__(self):
         return (f"AtlasObjective(pool={self.atlas.pool!r}, n_robots={self.n_robots}, "
                 f"feature={self.feature!r}, noise_mm_s={self.noise_mm_s})")
+
+
+def fidelity_check(atlas: Atlas, n_points: int, rng: np.random.Generator):
+    """The atlas against the simulator at ``n_points`` off-grid trials: random robots of the pool and
+    uniform (f, D) in :data:`DEFAULT_BOUNDS`, simulated afresh and read from the atlas by bilinear
+    interpolation. Returns a table robot, frequency_hz, duty_cycle, simulated_mm_s, atlas_mm_s, error_mm_s."""
+    import pandas as pd
+
+    from .model.sim import walking_speed
+
+    check_generator(rng)
+    n_points = check_int(n_points, "n_points", low=1)
+    ridx = rng.choice(atlas.valid_robots, n_points)
+    f = rng.uniform(*DEFAULT_BOUNDS["frequency_hz"], n_points)
+    d = rng.uniform(*DEFAULT_BOUNDS["duty_cycle"], n_points)
+    robots = pool_robots(atlas.pool)
+    v_sim = walking_speed([robots[i] for i in ridx], f, d)
+    v_atl = AtlasObjective(atlas, ridx).true_speed(f, d)
+    return pd.DataFrame({"robot": ridx, "frequency_hz": f, "duty_cycle": d,
+                         "simulated_mm_s": v_sim, "atlas_mm_s": v_atl, "error_mm_s": v_atl - v_sim})
 
 
 def atlas_status(pool: str, directory=None) -> str:

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .experiments import FAST_MM_S, SLOW_MM_S
+from .landscape import FAST_MM_S, SLOW_MM_S
 from .optimize import ParticleSwarm
 from .optimize.space import SearchSpace, initial_positions
 from .params import DATA_DIR, knob_setting
@@ -41,7 +41,7 @@ def load_protocol(path: Path | str = CALIBRATION_FILE, amendment: int | None = N
     """
     import copy
 
-    proto = _read_protocol(path)
+    proto = read_protocol(path)
     out = copy.deepcopy(proto)
     out.pop("amendment", None)
     out["amendment_number"] = None
@@ -55,7 +55,7 @@ def load_protocol(path: Path | str = CALIBRATION_FILE, amendment: int | None = N
     return out
 
 
-def _read_protocol(path: Path | str) -> dict:
+def read_protocol(path: Path | str) -> dict:
     path = Path(path)
     try:
         with open(path, "rb") as fh:
@@ -98,7 +98,7 @@ def calibration_swarm(n: int, rng: np.random.Generator, drive_voltage_v: float, 
     return sample_swarm(n, rng, diversity=1.0, base=base, spec=spec)
 
 
-def _iteration_summary(history: pd.DataFrame, current: str = "speed_mm_s") -> pd.DataFrame:
+def iteration_summary(history: pd.DataFrame, current: str = "speed_mm_s") -> pd.DataFrame:
     """Per iteration: swarm means of the ``current`` and best speed, fractions of trials < 2 and > 5 mm/s."""
     g = history.groupby("iteration")
     return pd.DataFrame({
@@ -129,7 +129,7 @@ def pso_level_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
         return pd.DataFrame({"iteration": [-1], "mean_speed_mm_s": [np.nan], "mean_best_speed_mm_s": [np.nan],
                              "frac_slow": [np.nan], "frac_fast": [np.nan], "diverged": [True],
                              "message": [str(e)[:200]]})
-    out = _iteration_summary(res.history)
+    out = iteration_summary(res.history)
     out["diverged"] = False
     out["message"] = ""
     return out
@@ -232,13 +232,10 @@ HELD_OUT_ALGORITHMS = ("pso", "cpso", "sa", "individual", "population")
 
 
 def committed_feature():
-    """The sensing feature chosen by the feature notebook (``data/results/sensing_feature.json``)."""
-    from .experiments import load_feature_choice
+    """The project's sensing feature (:func:`hexlib.sensing.chosen_feature`)."""
+    from .sensing import chosen_feature
 
-    path = DATA_DIR / "results" / "sensing_feature.json"
-    if not path.exists():
-        raise FileNotFoundError(f"{path} is missing: it is written by the phase-plot / sensing-feature notebook")
-    return load_feature_choice(path)
+    return chosen_feature()
 
 
 def heldout_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
@@ -271,7 +268,7 @@ def heldout_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     res = opt.run(obj, int(config["n_iterations"]), rng=run_rng, init=init, progress=False)
     h = res.history
     cur = "current_speed_mm_s" if alg == "sa" else "speed_mm_s"
-    it = _iteration_summary(h, cur)
+    it = iteration_summary(h, cur)
     it.insert(0, "kind", "iteration")
     last = h[h["iteration"] == h["iteration"].max()].sort_values("robot")
     acc = (h[h["iteration"] > 0].groupby("robot")["accepted"].sum().astype(float).to_numpy()
@@ -336,7 +333,7 @@ def target_verdicts(confirm: pd.DataFrame, protocol: dict) -> pd.DataFrame:
 
 def heldout_verdicts(confirm: pd.DataFrame, heldout: pd.DataFrame, protocol: dict) -> pd.DataFrame:
     """Every held-out check of the protocol, evaluated by its pre-registered rule."""
-    from .experiments import iterations_to_steady_state
+    from .statistics import iterations_to_steady_state
 
     it = heldout[heldout["kind"] == "iteration"]
     rob = heldout[heldout["kind"] == "robot"]

@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from .optimize._validation import check_generator, check_int
+from ._validation import check_generator, check_int
 from .params import DATA_DIR
 from .statistics import t_interval
 
@@ -188,7 +188,7 @@ def fresh_simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame
     same start. CPSO senses the committed feature (mean foot height of L3 at 340 deg). Returns per
     iteration the swarm means of the current and best speed and the speed-class fractions.
     """
-    from .calibration import _iteration_summary
+    from .calibration import iteration_summary
     from .optimize import ClusteredParticleSwarm, ParticleSwarm, RobotSwarmObjective, SearchSpace, initial_positions
     from .studies import PAPER_SENSOR
     from .swarm import sample_swarm
@@ -208,7 +208,7 @@ def fresh_simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame
         objective = RobotSwarmObjective(robots, feature=PAPER_SENSOR)
         opt = ClusteredParticleSwarm()
     res = opt.run(objective, n_iter, rng=run_rng, init=init, progress=False)
-    out = _iteration_summary(res.history)
+    out = iteration_summary(res.history)
     out["n_groups"] = int(np.unique(res.groups_).size) if res.groups_ is not None else 1
     return out
 
@@ -261,7 +261,7 @@ def load_simulator_table(directory: Path | str | None = None) -> pd.DataFrame:
 def settling_iteration(curve, reference: int | None = None, band: float = BAND) -> int:
     """First iteration from which every later value stays within ``band`` of the value at ``reference``
     (default: the last iteration); values after ``reference`` are ignored."""
-    from .experiments import iterations_to_steady_state
+    from .statistics import iterations_to_steady_state
 
     y = np.asarray(curve, dtype=float)
     if y.ndim != 1 or y.size == 0 or not np.all(np.isfinite(y)):

@@ -19,8 +19,6 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 
-import numpy as np
-
 from ._validation import check_real_number
 
 #: the parameter files ship inside the package (importlib.resources), so a wheel install works anywhere
@@ -216,24 +214,24 @@ class Robot:
         return dataclasses.replace(self, **changes)
 
     def hidden_parameters(self) -> dict:
-        """Flat dict of the parameters an observer cannot see (for oracle clustering studies)."""
-        v, t = self.variation, self.terrain
-        out = {
-            "chassis_mass_kg": self.body.chassis_mass_kg,
-            "com_offset_x_m": self.body.com_offset_x_m,
-            "com_offset_y_m": self.body.com_offset_y_m,
-            "mu_static": t.mu_static,
-            "mu_kinetic": t.mu_kinetic,
-            "restitution": t.restitution,
-            "log10_normal_stiffness": math.log10(t.normal_stiffness_n_m),
-            "slope_rad": t.slope_rad,
-            "roughness_rms_m": t.roughness_rms_m,
-        }
-        for f in ("ei_scale", "foot_mass_scale", "alpha_offset_rad", "beta_offset_rad", "gain_scale",
-                  "damping_scale", "root_height_offset_m"):
-            vals = np.asarray(getattr(v, f))
-            out[f + "_mean"] = float(vals.mean())
-            out[f + "_std"] = float(vals.std())
+        """The parameters an observer cannot see, flat: per-leg fabrication scatter (``ei_scale[0]`` ...),
+        body and terrain. The sensing studies' upper bound clusters on them (:func:`hexlib.atlas.hidden_parameters`)."""
+        v, t, b = self.variation, self.terrain, self.body
+        out = {}
+        for fld in ("ei_scale", "foot_mass_scale", "alpha_offset_rad", "beta_offset_rad", "gain_scale",
+                    "damping_scale", "root_height_offset_m"):
+            for i, x in enumerate(getattr(v, fld)):
+                out[f"{fld}[{i}]"] = float(x)
+        out["chassis_mass_kg"] = b.chassis_mass_kg
+        out["com_offset_x_m"] = b.com_offset_x_m
+        out["com_offset_y_m"] = b.com_offset_y_m
+        out["mu_static"] = t.mu_static
+        out["mu_kinetic"] = t.mu_kinetic
+        out["restitution"] = t.restitution
+        out["log10_normal_stiffness"] = math.log10(t.normal_stiffness_n_m)
+        out["slope_rad"] = t.slope_rad
+        out["roughness_rms_m"] = t.roughness_rms_m
+        out["roughness_corr_m"] = t.roughness_corr_m
         return out
 
 

@@ -1,21 +1,30 @@
-"""On-board sensing features and cycle-to-cycle variability, computed from :class:`SpeedDetails`.
+"""On-board sensing: the feature type, the project's chosen feature, and the scans that choose it.
 
 A robot reports at most one number per trial: a foot measure of one leg, relative to the body, at one
-phase of the drive cycle, averaged over the measured cycles.  The default feature of the project is
-the average vertical foot displacement of leg L1 at one drive phase; notebook 02 selects leg and phase
-by a stated criterion and stores the choice in ``data/results/sensing_feature.json``.
+phase of the drive cycle, averaged over the measured cycles (:class:`FootPhaseFeature`; its
+``channel_name`` is the name an atlas stores it under).  The feature every study senses is
+:func:`chosen_feature`, read from ``hexlib/data/sensing_feature.toml``: the phase-plot notebook (02)
+selects it by a stated criterion (:func:`feature_scan`, :func:`select_feature`) and checks that its
+selection is the shipped one.
 """
 
 from __future__ import annotations
 
 import json
+import tomllib
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from ._validation import check_generator
 from .model.fast import MEASURES
-from .params import LEG_NAMES
+from .params import LEG_NAMES, PACKAGE_DATA
+
+#: the project's sensing feature (one source of truth for notebooks, studies, claims and the bench)
+CHOSEN_FEATURE_FILE = PACKAGE_DATA / "sensing_feature.toml"
 
 
 @dataclass(frozen=True)
@@ -27,9 +36,9 @@ class FootPhaseFeature:
     Calling the feature on a :class:`~hexlib.model.SpeedDetails` returns one value per robot.
     """
 
-    measure: str = "z"
-    leg: int = 0
-    phase_deg: float = 90.0
+    measure: str
+    leg: int
+    phase_deg: float
     stat: str = "mean"
 
     def __post_init__(self):
@@ -49,6 +58,13 @@ class FootPhaseFeature:
     def name(self) -> str:
         return f"{self.stat} {self.measure} of {LEG_NAMES[self.leg]} at {self.phase_deg:g} deg"
 
+    @property
+    def channel_name(self) -> str:
+        """Short name, e.g. ``"z_L3_340"`` (``"zstd_L3_340"`` for the cycle-to-cycle std): atlas channels
+        and study tables use it."""
+        meas = self.measure if self.stat == "mean" else f"{self.measure}std"
+        return f"{meas}_{LEG_NAMES[self.leg]}_{self.phase_deg:g}"
+
     def to_json(self, path) -> None:
         Path(path).write_text(json.dumps(asdict(self), indent=2) + "\n")
 
@@ -59,7 +75,7 @@ class FootPhaseFeature:
                    stat=d.get("stat", "mean"))
 
 
-def FootHeightFeature(leg: int = 0, phase_deg: float = 90.0) -> FootPhaseFeature:
+def FootHeightFeature(leg: int, phase_deg: float) -> FootPhaseFeature:
     """The paper's feature: average foot height relative to the body at one drive phase."""
     return FootPhaseFeature(measure="z", leg=leg, phase_deg=phase_deg, stat="mean")
 
@@ -98,3 +114,122 @@ def feature_table(details) -> dict[str, np.ndarray]:
             for b, ph in enumerate(details.phase_deg):
                 out[(meas, leg, float(ph))] = details.phase_mean[:, k, leg, b]
     return out
+
+
+@lru_cache(maxsize=1)
+def _chosen_feature_table() -> dict:
+    try:
+        with CHOSEN_FEATURE_FILE.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{CHOSEN_FEATURE_FILE} is missing: restore it with "
+                                "`git checkout -- hexlib/data/sensing_feature.toml`") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{CHOSEN_FEATURE_FILE}: TOML syntax error ({e})") from None
+
+
+def chosen_feature() -> FootPhaseFeature:
+    """The project's sensing feature (``hexlib/data/sensing_feature.toml``, chosen by notebook 02)."""
+    d = _chosen_feature_table()
+    try:
+        return FootPhaseFeature(measure=d["measure"], leg=int(d["leg"]), phase_deg=float(d["phase_deg"]),
+                                stat=d["stat"])
+    except KeyError as e:
+        raise ValueError(f"{CHOSEN_FEATURE_FILE}: key {e.args[0]!r} is missing") from None
+
+
+def check_chosen_feature(selected: FootPhaseFeature) -> None:
+    """Raise if a fresh selection differs from the shipped :func:`chosen_feature` (the studies would
+    then sense a feature the selection no longer picks)."""
+    shipped = chosen_feature()
+    if selected != shipped:
+        raise RuntimeError(f"the selection picked {selected.name} ({selected.channel_name}) but the project senses "
+                           f"{shipped.name} ({shipped.channel_name}): if the model changed on purpose, write the new "
+                           f"choice into {CHOSEN_FEATURE_FILE} and rebuild what depends on it (atlases, studies)")
+
+
+def chosen_feature_provenance() -> dict:
+    """How the chosen feature was selected (criterion, score, notebook), as stored beside it."""
+    return dict(_chosen_feature_table().get("provenance", {}))
+
+
+# ---------------------------------------------------------------------------- choosing a feature
+def feature_scan(details, speed_mm_s=None, measures=None, stat: str = "mean") -> pd.DataFrame:
+    """Spearman rank correlation of every candidate feature with speed across a swarm.
+
+    Candidates are (measure, leg, drive phase) of :class:`hexlib.model.SpeedDetails`; the table has
+    columns measure, leg, leg_name, phase_deg, spearman_rho, abs_rho, feature_spread (std across
+    robots), sorted by abs_rho descending.
+    """
+    from scipy.stats import spearmanr
+
+    v = details.speed_mm_s if speed_mm_s is None else np.asarray(speed_mm_s, float)
+    arr = details.phase_mean if stat == "mean" else details.phase_std
+    measures = details.measures if measures is None else measures
+    rows = []
+    for meas in measures:
+        k = details.measures.index(meas)
+        for leg in range(arr.shape[2]):
+            for b, ph in enumerate(details.phase_deg):
+                x = arr[:, k, leg, b]
+                if np.ptp(x) == 0:
+                    rho = 0.0
+                else:
+                    rho = float(spearmanr(x, v).statistic)
+                rows.append({"measure": meas, "leg": leg, "leg_name": LEG_NAMES[leg], "phase_deg": float(ph),
+                             "stat": stat, "spearman_rho": rho, "abs_rho": abs(rho), "feature_spread": float(x.std())})
+    return pd.DataFrame(rows).sort_values("abs_rho", ascending=False, kind="stable").reset_index(drop=True)
+
+
+def select_feature(scan: pd.DataFrame, measure: str = "z", stat: str = "mean") -> FootPhaseFeature:
+    """The candidate of ``measure`` with the largest |rank correlation| with speed (ties: first row)."""
+    sub = scan[(scan.measure == measure) & (scan.stat == stat)]
+    if sub.empty:
+        raise ValueError(f"no candidates with measure={measure!r}, stat={stat!r} in the scan")
+    best = sub.iloc[0]
+    return FootPhaseFeature(measure=measure, leg=int(best.leg), phase_deg=float(best.phase_deg), stat=stat)
+
+
+def save_feature_choice(feature: FootPhaseFeature, path, criterion: str, score: float) -> None:
+    """Write a selected feature and why it was selected (JSON), as the selecting notebook's record."""
+    d = {"measure": feature.measure, "leg": int(feature.leg), "leg_name": LEG_NAMES[feature.leg],
+         "phase_deg": float(feature.phase_deg), "stat": feature.stat, "criterion": criterion, "score": float(score)}
+    Path(path).write_text(json.dumps(d, indent=2) + "\n")
+
+
+def feature_scan_null(details, speed_mm_s=None, measure: str = "z", n_perm: int = 200,
+                      rng: np.random.Generator | None = None, stat: str = "mean") -> np.ndarray:
+    """Permutation null of the best |Spearman rho| of a feature scan over one measure.
+
+    The speeds are shuffled ``n_perm`` times; each time the largest |rho| over all (leg, phase)
+    candidates of ``measure`` is recorded.  A selected feature whose |rho| is well above this
+    distribution is not an artefact of scanning many candidates.
+    """
+    from scipy.stats import rankdata
+
+    check_generator(rng)
+    v = details.speed_mm_s if speed_mm_s is None else np.asarray(speed_mm_s, float)
+    arr = details.phase_mean if stat == "mean" else details.phase_std
+    x = arr[:, details.measures.index(measure)].reshape(v.size, -1)
+    keep = np.ptp(x, axis=0) > 0
+    rx = rankdata(x[:, keep], axis=0)
+    rx = (rx - rx.mean(0)) / rx.std(0)
+    rv = rankdata(v)
+    rv = (rv - rv.mean()) / rv.std()
+    out = np.empty(int(n_perm))
+    for i in range(int(n_perm)):
+        out[i] = np.max(np.abs(rx.T @ rng.permutation(rv))) / v.size
+    return out
+
+
+def relative_cycle_variability(details, measure: str = "z") -> np.ndarray:
+    """Cycle-to-cycle std relative to the size of the motion, per robot (dimensionless).
+
+    Per leg: mean over phases of the cycle-to-cycle std of ``measure``, divided by the peak-to-peak
+    of its cycle-averaged curve; then averaged over the six legs.  Unlike :func:`cycle_variability`
+    (absolute, m) it does not grow just because the legs move more.
+    """
+    k = details.measures.index(measure)
+    sd = details.phase_std[:, k].mean(axis=2)
+    ptp = np.ptp(details.phase_mean[:, k], axis=2)
+    return np.mean(np.divide(sd, ptp, out=np.full_like(sd, np.nan), where=ptp > 0), axis=1)

@@ -3,7 +3,9 @@
 * :func:`t_interval` - mean and Student-t interval (``scipy.stats.t.interval`` with the standard error);
 * :func:`t_band` - the same, vectorised over groups given their means, sds and counts;
 * :func:`wilson_interval` - a proportion's Wilson score interval (``scipy.stats.binomtest``);
-* :func:`bootstrap_mean_ci` - percentile bootstrap interval of a mean (``scipy.stats.bootstrap``).
+* :func:`bootstrap_mean_ci` - percentile bootstrap interval of a mean (``scipy.stats.bootstrap``);
+* :func:`iterations_to_steady_state` - when a trace settles; :func:`sign_flips` - how often it zig-zags;
+* :func:`partial_spearman` - rank correlation of two variables with a third partialled out.
 """
 
 from __future__ import annotations
@@ -13,9 +15,10 @@ import math
 import numpy as np
 from scipy import stats
 
-from .optimize._validation import check_generator, check_int, check_real
+from ._validation import check_generator, check_int, check_real
 
-__all__ = ["t_interval", "t_band", "wilson_interval", "bootstrap_mean_ci"]
+__all__ = ["t_interval", "t_band", "wilson_interval", "bootstrap_mean_ci", "iterations_to_steady_state", "sign_flips",
+           "partial_spearman"]
 
 
 def _level(level):
@@ -72,3 +75,40 @@ def bootstrap_mean_ci(x, rng: np.random.Generator, n_boot: int = 10000, level: f
     res = stats.bootstrap((x,), np.mean, n_resamples=n_boot, confidence_level=level, method="percentile",
                           random_state=rng)
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def iterations_to_steady_state(mean_speed, rel_tol: float = 0.05) -> int:
+    """First iteration from which the trace stays within ``rel_tol`` of its final value."""
+    m = np.asarray(mean_speed, float)
+    if m.size == 0 or not np.all(np.isfinite(m)):
+        raise ValueError("mean_speed must be a non-empty finite sequence")
+    final = m[-1]
+    ok = np.abs(m - final) <= rel_tol * max(abs(final), 1e-12)
+    bad = np.flatnonzero(~ok)
+    return 0 if bad.size == 0 else int(bad[-1] + 1)
+
+
+def sign_flips(values, min_change: float = 0.0) -> int:
+    """Number of direction reversals of a sequence (zig-zags).
+
+    The successive differences are taken, those with ``|difference| <= min_change`` are dropped (so
+    jitter below that size neither counts nor breaks a run), and the sign changes between the
+    remaining consecutive differences are counted.
+    """
+    x = np.asarray(values, float).ravel()
+    if not np.all(np.isfinite(x)):
+        raise ValueError("values contain NaN or inf")
+    if min_change < 0:
+        raise ValueError(f"min_change={min_change} must be >= 0")
+    d = np.diff(x)
+    d = d[np.abs(d) > min_change]
+    return int(np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])))
+
+
+def partial_spearman(x, y, z) -> float:
+    """Spearman correlation of ``x`` and ``y`` after removing what both share with ``z``: the partial
+    correlation formula applied to the three pairwise ``scipy.stats.spearmanr`` coefficients."""
+    r_xy = stats.spearmanr(x, y).statistic
+    r_xz = stats.spearmanr(x, z).statistic
+    r_yz = stats.spearmanr(y, z).statistic
+    return float((r_xy - r_xz * r_yz) / np.sqrt((1 - r_xz**2) * (1 - r_yz**2)))

@@ -37,8 +37,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from ._validation import check_choice, check_generator, check_int, check_real
 from .atlas import CHANNEL_NAMES, AtlasObjective, load_atlas
-from .experiments import FAST_MM_S, SLOW_MM_S
+from .landscape import FAST_MM_S, SLOW_MM_S
 from .optimize import (
     BayesianSearch,
     ClusteredParticleSwarm,
@@ -50,12 +51,11 @@ from .optimize import (
     SimulatedAnnealing,
     initial_positions,
 )
-from .optimize._validation import check_choice, check_generator, check_int, check_real
 from .optimize.annealing import PROPOSALS
 from .optimize.clustering import METHODS, NORMALIZATIONS
 from .optimize.cpso import GROUPINGS
 from .optimize.pso import RAND_MODES
-from .sensing import FootPhaseFeature
+from .sensing import chosen_feature
 from .statistics import bootstrap_mean_ci, t_band, wilson_interval
 
 __all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "make_optimizer", "final_values",
@@ -65,10 +65,10 @@ __all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cel
 
 ALGORITHMS = ("pso", "cpso", "sa", "random", "individual", "population", "bayes")
 
-#: the sensing channel chosen in notebook 02 (mean foot height of L3 at 340 deg), and the same feature
-#: as the simulator measures it (for runs with the simulator in the loop)
-PAPER_FEATURE = "z_L3_340"
-PAPER_SENSOR = FootPhaseFeature("z", leg=2, phase_deg=340.0)
+#: the project's sensing feature (:func:`hexlib.sensing.chosen_feature`) as the simulator measures it,
+#: and its atlas channel name
+PAPER_SENSOR = chosen_feature()
+PAPER_FEATURE = PAPER_SENSOR.channel_name
 _FOOT_CHANNELS = tuple(c for c in CHANNEL_NAMES if c not in ("contact_fraction", "mean_height_m"))
 
 #: sensing variant -> (feature given to the objective, w_ss); "none" means plain PSO (no clustering)

@@ -38,7 +38,7 @@ does not depend on the config, and draw the swarm first::
         return {"final_mean_speed_mm_s": float(res.mean_speed_per_iteration().iloc[-1])}
 
 With this, the PSO and CPSO cells of seed 7 optimise the same swarm from the same initial
-positions (as :func:`hexlib.experiments.paired_runs` does inside one process). Anything a
+positions (as :func:`hexlib.book.tables.paired_runs` does inside one process). Anything a
 config changes (e.g. ``diversity``) must be applied *after* the spawn, never by drawing a
 different number of values before it. Use a different ``base_seed`` for an independent
 replication of a whole study.
@@ -92,12 +92,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ._validation import auto_progress_allowed, check_int
+
 __all__ = ["DEFAULT_BASE_SEED", "SweepStatus", "cell_rng", "describe_sweep", "run_sweep", "seeds_from"]
 
 #: ``base_seed`` of :func:`run_sweep` unless given: ``SeedSequence([DEFAULT_BASE_SEED, seed])``.
 DEFAULT_BASE_SEED = 20240521
-#: ``progress="auto"`` shows a bar when at least this many cells have to be computed.
-AUTO_PROGRESS_CELLS = 8
+#: ``progress="auto"`` shows a bar once the cells have taken this long (s): ``tqdm(delay=...)``.
+AUTO_PROGRESS_SECONDS = 5.0
 _CACHE_FORMAT = 1
 _RESERVED = ("seed",)
 
@@ -107,8 +109,8 @@ _RESERVED = ("seed",)
 
 def seeds_from(n: int, start: int = 0) -> list[int]:
     """``n`` consecutive seeds ``[start, start + n)`` (plain ints)."""
-    n = _check_nonneg_int(n, "n")
-    start = _check_nonneg_int(start, "start")
+    n = check_int(n, "n", low=0)
+    start = check_int(start, "start", low=0)
     if n == 0:
         raise ValueError("n must be >= 1; a sweep needs at least one seed")
     return list(range(start, start + n))
@@ -119,17 +121,9 @@ def cell_rng(base_seed: int, seed: int) -> np.random.Generator:
 
     Use it to reproduce one cell outside a sweep: ``cell_fn(config, cell_rng(base_seed, seed))``.
     """
-    base_seed = _check_nonneg_int(base_seed, "base_seed")
-    seed = _check_nonneg_int(seed, "seed")
+    base_seed = check_int(base_seed, "base_seed", low=0)
+    seed = check_int(seed, "seed", low=0)
     return np.random.default_rng(np.random.SeedSequence([base_seed, seed]))
-
-
-def _check_nonneg_int(value, name):
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise ValueError(f"{name} must be a non-negative integer; got {value!r} ({type(value).__name__})")
-    if value < 0:
-        raise ValueError(f"{name} must be a non-negative integer; got {value!r}")
-    return int(value)
 
 
 def _plain(value, where):
@@ -187,7 +181,7 @@ def _check_seeds(seeds):
         raise ValueError(f"seeds must be a list of ints; got {type(seeds).__name__}") from None
     if not seeds:
         raise ValueError("seeds is empty; a sweep needs at least one seed")
-    out = [_check_nonneg_int(s, f"seeds[{i}]") for i, s in enumerate(seeds)]
+    out = [check_int(s, f"seeds[{i}]", low=0) for i, s in enumerate(seeds)]
     if len(set(out)) != len(out):
         dup = sorted({s for s in out if out.count(s) > 1})
         raise ValueError(f"seeds contains duplicates {dup}; every (config, seed) cell must be unique")
@@ -235,7 +229,7 @@ def _plan(cell_fn, configs, seeds, cache_dir, base_seed, version, cell_id):
         raise ValueError(f"cell_fn must be callable as cell_fn(config, rng); got {type(cell_fn).__name__}")
     configs = _check_configs(configs)
     seeds = _check_seeds(seeds)
-    base_seed = _check_nonneg_int(base_seed, "base_seed")
+    base_seed = check_int(base_seed, "base_seed", low=0)
     if not isinstance(version, str):
         raise ValueError(f"version must be a string; got {version!r}")
     if cache_dir is not None:
@@ -394,8 +388,8 @@ def run_sweep(cell_fn, configs, seeds, *, cache_dir=None, n_jobs=None, backend=N
         Extra keyword arguments of :func:`joblib.parallel_config` (e.g. ``client``,
         ``scatter`` for Dask, ``inner_max_num_threads``).
     progress : bool or "auto"
-        tqdm bar over cells; ``"auto"`` shows it when at least ``AUTO_PROGRESS_CELLS``
-        cells have to be computed.
+        tqdm bar over cells; ``"auto"`` shows it once the cells have taken
+        ``AUTO_PROGRESS_SECONDS`` (never under ``HEXLIB_PROGRESS=0``).
     base_seed : int
         Root of every cell's seed sequence; change it for an independent replication.
     version : str
@@ -452,14 +446,13 @@ def _compute_missing(cell_fn, todo, base_seed, tables, n_jobs, backend, backend_
     import joblib
 
     by_order = {c.order: c for c in todo}
-    from .optimize._validation import auto_progress_allowed
-
-    show = progress is True or (progress == "auto" and auto_progress_allowed() and len(todo) >= AUTO_PROGRESS_CELLS)
+    show = progress is True or (progress == "auto" and auto_progress_allowed())
     bar = None
     if show:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=n_cells, initial=n_cells - len(todo), desc="sweep", unit="cell")
+        bar = tqdm(total=n_cells, initial=n_cells - len(todo), desc="sweep", unit="cell",
+                   delay=AUTO_PROGRESS_SECONDS if progress == "auto" else 0.0)
     ctx = (joblib.parallel_config(backend=backend, **backend_params) if backend is not None
            or backend_params else contextlib.nullcontext())
     try:

@@ -89,7 +89,7 @@ def test_committed_tables_are_current():
     """The committed tables of every attempt belong to the current model and protocol (else: make calibration)."""
     from hexlib.book.calibration import load_attempts
 
-    attempts = load_attempts(len(cal._read_protocol(cal.CALIBRATION_FILE).get("amendment", [])))
+    attempts = load_attempts(len(cal.read_protocol(cal.CALIBRATION_FILE).get("amendment", [])))
     for a in attempts:
         t = a["tables"]
         assert set(t["targets"]["verdict"]) <= {"met", "not met"} and len(t["targets"]) == 2
@@ -116,7 +116,7 @@ def test_variants_agree_with_the_parameter_files_and_the_calibration():
     assert v[default]["drive_voltage_v"] == robot.drive.voltage_v
     assert v[default]["root_height_sigma_m"] == spec["per_leg"]["root_height_offset_m"]["sigma"]
     # calibrated-v1 is the point the last amendment confirmed
-    n = len(cal._read_protocol(cal.CALIBRATION_FILE).get("amendment", []))
+    n = len(cal.read_protocol(cal.CALIBRATION_FILE).get("amendment", []))
     t = cal.load_tables(amendment=n, required={"chosen_point", "targets"})
     assert (t["targets"]["verdict"] == "met").all()
     assert v["calibrated-v1"]["drive_voltage_v"] == t["chosen_point"]["drive_voltage_v"]

@@ -9,7 +9,7 @@ import pytest  # noqa: E402
 
 import hexlib  # noqa: E402
 from hexlib.book import explorer  # noqa: E402
-from hexlib.experiments import speed_landscape  # noqa: E402
+from hexlib.landscape import speed_landscape  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -444,4 +444,4 @@ def test_feature_validation():
     with pytest.raises(ValueError, match="phase_deg"):
         sensing.FootHeightFeature(0, 360.0)
     with pytest.raises(ValueError, match="measure"):
-        sensing.FootPhaseFeature(measure="y")
+        sensing.FootPhaseFeature(measure="y", leg=0, phase_deg=90.0)

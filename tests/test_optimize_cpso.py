@@ -151,7 +151,9 @@ def test_cpso_requires_a_feature():
 def test_cluster_plot():
     swarm = TwoFamilySwarm(10, np.random.default_rng(0))
     res = ClusteredParticleSwarm().run(swarm, 3, rng=np.random.default_rng(1))
-    ax = res.plot(kind="clusters")
+    from hexlib.book.plotting import plot_clusters
+
+    ax = plot_clusters(res)
     offsets = ax.collections[0].get_offsets()
     assert offsets.shape == (10, 2)
     np.testing.assert_allclose(offsets[:, 1], res.clustering_["speed_norm"])

@@ -183,16 +183,15 @@ def test_trajectory_and_mean_plots_return_labelled_axes():
     swarm = BumpSwarm(5, np.random.default_rng(0))
     a = ParticleSwarm().run(swarm, 6, rng=np.random.default_rng(1))
     b = ParticleSwarm(w_self=0.6).run(swarm, 6, rng=np.random.default_rng(1))
-    ax = a.plot(kind="trajectories")
+    from hexlib.book.plotting import plot_mean_speed, plot_speed_trajectories
+
+    ax = plot_speed_trajectories(a)
     assert len(ax.get_lines()) == 5
     assert "mm/s" in ax.get_ylabel() and "Iteration" in ax.get_xlabel()
-    from hexlib.plotting import plot_mean_speed
 
     ax = plot_mean_speed({"PSO": a, "PSO w_self=0.6": b})
     assert len(ax.get_lines()) == 2
     np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), a.mean_speed_per_iteration().to_numpy())
-    with pytest.raises(ValueError, match="kind"):
-        a.plot(kind="nope")
 
 
 def test_scalar_rand_reading_draws_one_factor_per_robot_and_term():

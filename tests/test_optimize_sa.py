@@ -121,14 +121,16 @@ def test_sa_trace_plot_against_pso():
     robot = BumpSwarm(1, np.random.default_rng(0))
     sa = SimulatedAnnealing().run(robot, 100, rng=np.random.default_rng(1))
     pso = ParticleSwarm().run(BumpSwarm(20, np.random.default_rng(2)), 20, rng=np.random.default_rng(3))
-    ax = sa.plot(kind="sa", pso_result=pso)
+    from hexlib.book.plotting import plot_annealing_trace
+
+    ax = plot_annealing_trace(sa, pso_result=pso)
     labels = [ln.get_label() for ln in ax.get_lines()]
     n_acc = int(sa.history["accepted"].iloc[1:].sum())
     assert any(f"({n_acc} of 99 steps)" in lab for lab in labels)
     assert any("swarm mean" in lab for lab in labels)
     assert "mm/s" in ax.get_ylabel()
     with pytest.raises(ValueError, match="SimulatedAnnealing"):
-        pso.plot(kind="sa")
+        plot_annealing_trace(pso)
 
 
 def test_uniform_proposal_ignores_the_current_state():

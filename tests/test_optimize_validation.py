@@ -207,7 +207,7 @@ def test_progress_auto_shows_bar_only_for_long_runs(monkeypatch, capsys):
     swarm = Sphere(5)
     ParticleSwarm().run(swarm, 4, rng=np.random.default_rng(0))  # default "auto", fast run
     assert "ParticleSwarm" not in capsys.readouterr().err
-    monkeypatch.setattr(base, "AUTO_PROGRESS_SECONDS", -1.0)  # every run now counts as long
+    monkeypatch.setattr(base, "AUTO_PROGRESS_SECONDS", 0.0)  # every run now counts as long
     ParticleSwarm().run(swarm, 4, rng=np.random.default_rng(0))
     assert "ParticleSwarm" in capsys.readouterr().err
     ParticleSwarm().run(swarm, 4, rng=np.random.default_rng(0), progress=False)

@@ -247,6 +247,7 @@ def test_replace_returns_new_robot_and_keeps_original(robot):
 def test_hidden_parameters(robot):
     hp = robot.hidden_parameters()
     assert hp["chassis_mass_kg"] == robot.body.chassis_mass_kg
-    assert hp["ei_scale_mean"] == 1.0 and hp["ei_scale_std"] == 0.0
+    assert [hp[f"ei_scale[{i}]"] for i in range(6)] == [1.0] * 6
+    assert len(hp) == 7 * 6 + 10
     assert hp["log10_normal_stiffness"] == pytest.approx(math.log10(2e4))
     assert all(np.isfinite(v) for v in hp.values())

@@ -280,7 +280,7 @@ def _bad_return(config, rng):
         ([{"a": 1}], [0, 1.5], r"seeds\[1\]"),
         ([{"a": 1}], ["3"], r"seeds\[0\]"),
         ([{"a": 1}], [True], r"seeds\[0\]"),
-        ([{"a": 1}], [-1], "non-negative"),
+        ([{"a": 1}], [-1], r"seeds\[0\] must be an integer in \[0, inf\]"),
         ([{"a": 1}], 5, "single int"),
     ],
 )

@@ -14,12 +14,15 @@ from pathlib import Path
 
 import pandas as pd
 
+from hexlib import paper as paper_values
+
 ROOT = Path(__file__).resolve().parents[1]
 RES = ROOT / "data" / "results"
 README = ROOT / "README.md"
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 F_START, F_END = "<!-- findings:start -->", "<!-- findings:end -->"
 CHECK_ONLY = False
+PSO, CPSO = paper_values.value("fig10.pso_mean_mm_s"), paper_values.value("fig10.cpso_mean_mm_s")
 
 
 def calibration_rows():
@@ -28,7 +31,7 @@ def calibration_rows():
     t = _csv("03_targets.csv")
     if t is not None:
         for _, r in t.iterrows():
-            rows.append((f"PSO swarm mean at iteration 10 ≈ 3.55 mm/s, {r['n_robots']} robots", "3.55",
+            rows.append((f"PSO swarm mean at iteration 10 ≈ {PSO:g} mm/s, {r['n_robots']} robots", f"{PSO:g}",
                          f"{r['mean_mm_s']:.2f} [{r['ci_lo']:.2f}, {r['ci_hi']:.2f}] ({r['seeds']} fresh swarms; "
                          f"{r['attempt']}: V0 {r['drive_voltage_v']:.0f} V, root-height sigma "
                          f"{1e3 * r['root_height_sigma_m']:.2f} mm)",
@@ -38,7 +41,8 @@ def calibration_rows():
     if ce is not None:
         for _, r in ce.iterrows():
             which = "calibrated model" if r["pool"] == "d1.0" else "model before calibration"
-            rows.append((f"Ceilings of the {which} beside the paper's 3.55 (PSO) and 3.7 (CPSO) mm/s", "3.55 / 3.7",
+            rows.append((f"Ceilings of the {which} beside the paper's {PSO:g} (PSO) and {CPSO:g} (CPSO) mm/s",
+                         f"{PSO:g} / {CPSO:g}",
                          f"mean of every robot's own best speed {r['oracle_mean_mm_s']:.2f} mm/s; best single setting "
                          f"shared by all robots {r['best_shared_mm_s']:.2f} mm/s (at {r['best_shared_frequency_hz']:.0f} Hz,"
                          f" duty {r['best_shared_duty_cycle']:.1f}; pool `{r['pool']}`, {r['robots']} robots)",

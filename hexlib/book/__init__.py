@@ -1,5 +1,7 @@
 """Notebook layer: helpers used only by the notebooks (the core library never imports this package).
 
+* :func:`setup` - the one set-up call of every notebook: display style, output folders, ``save`` /
+  ``save_csv``, the run's start time (which outputs are this run's) and its compute timer;
 * :func:`smoke_mode` - true when ``HEXLIB_SMOKE=1`` (set by ``make test``): notebooks shrink their
   sizes and write under ``build/smoke/`` instead of over the committed full-scale outputs;
 * :func:`report_outputs` - the size-independent check nbval compares: which of the notebook's
@@ -10,9 +12,10 @@
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 
-__all__ = ["smoke_mode", "report_outputs", "output_writers", "SMOKE_ENV"]
+__all__ = ["setup", "NotebookRun", "smoke_mode", "report_outputs", "output_writers", "SMOKE_ENV"]
 
 SMOKE_ENV = "HEXLIB_SMOKE"
 
@@ -61,7 +64,44 @@ def output_writers(fig_dir, results_dir):
     def save(fig, name):
         fig.savefig(fig_dir / name, dpi=120, bbox_inches="tight")
 
-    def save_csv(df, name):
-        df.to_csv(results_dir / name, index=False)
+    def save_csv(df, name, index=False):
+        df.to_csv(results_dir / name, index=index)
 
     return save, save_csv
+
+
+class NotebookRun:
+    """What :func:`setup` returns: the notebook's output folders and writers, and its clocks."""
+
+    def __init__(self, prefix: str, fig_dir, results_dir):
+        self.prefix = prefix
+        self.fig_dir, self.results_dir = Path(fig_dir), Path(results_dir)
+        self.save, self.save_csv = output_writers(self.fig_dir, self.results_dir)
+        self.started_wall = time.time()  # outputs written after this are this run's
+        self._t0 = time.perf_counter()
+
+    def elapsed_s(self) -> float:
+        """Seconds since :func:`setup`."""
+        return time.perf_counter() - self._t0
+
+    def report_outputs(self) -> None:
+        """:func:`report_outputs` of this notebook's prefix and folders since :func:`setup`."""
+        report_outputs(self.prefix, self.results_dir, self.fig_dir, since=self.started_wall)
+
+
+def setup(prefix: str, fig_dir, results_dir, *, precision: int = 3, max_colwidth: int | None = None) -> NotebookRun:
+    """Set a notebook up: figure and table display style, output folders, writers and clocks.
+
+    ``prefix`` (e.g. ``"05_"``) starts the name of every file the notebook writes. Figures show at
+    90 dpi and are saved at 120 dpi; tables show ``precision`` decimals.
+    """
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    if not (isinstance(prefix, str) and len(prefix) == 3 and prefix[:2].isdigit() and prefix[2] == "_"):
+        raise ValueError(f"prefix={prefix!r}: expected the notebook number and an underscore, e.g. '05_'")
+    plt.rcParams["figure.dpi"] = 90
+    pd.set_option("display.precision", precision)
+    if max_colwidth is not None:
+        pd.set_option("display.max_colwidth", max_colwidth)
+    return NotebookRun(prefix, fig_dir, results_dir)

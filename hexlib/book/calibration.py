@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .. import paper
 from ..statistics import t_interval
 
 
@@ -24,9 +25,9 @@ def load_attempts(amendment: int | None) -> list[dict]:
 
 def amendment_table(amendment: int | None) -> pd.DataFrame:
     """What each amendment changed and why (as committed)."""
-    from ..calibration import CALIBRATION_FILE, _read_protocol
+    from ..calibration import CALIBRATION_FILE, read_protocol
 
-    amends = _read_protocol(CALIBRATION_FILE).get("amendment", [])[: (amendment or 0)]
+    amends = read_protocol(CALIBRATION_FILE).get("amendment", [])[: (amendment or 0)]
     rows = []
     for a in amends:
         changed = {k: v for k, v in a.items() if k not in ("number", "date", "reason")}
@@ -129,7 +130,7 @@ def plot_confirm(confirm: pd.DataFrame, targets: pd.DataFrame, ax=None):
         ax.fill_between(g["iteration"], g["ci_lo"], g["ci_hi"], color=f"C{j}", alpha=0.25, lw=0)
     lo, hi = targets["band_lo"].iloc[0], targets["band_hi"].iloc[0]
     ax.errorbar([10], [(lo + hi) / 2], yerr=[[(hi - lo) / 2]], fmt="none", ecolor="k", capsize=6, lw=2,
-                label="paper 3.55 mm/s +-10 % (target, iteration 10)")
+                label=f"paper {paper.value('fig10.pso_mean_mm_s'):g} mm/s +-10 % (target, iteration 10)")
     ax.set_xlabel("iteration (0 = uniform random start)")
     ax.set_ylabel("swarm-mean current speed (mm/s)")
     ax.grid(alpha=0.3)
@@ -158,10 +159,11 @@ def plot_fig10(heldout: pd.DataFrame, ax=None, title="Fig. 10 setting on the cal
         ax.plot(g["iteration"], g["mean_mm_s"], style, color=col,
                 label=f"{a.upper()} (mean of {g['seeds'].iloc[0]} swarms of 200, 95 % band)")
         ax.fill_between(g["iteration"], g["ci_lo"], g["ci_hi"], color=col, alpha=0.2, lw=0)
-    ax.axhline(3.55, color="C0", lw=0.8, alpha=0.6)
-    ax.axhline(3.7, color="k", lw=0.8, alpha=0.6)
-    ax.text(ax.get_xlim()[1], 3.55, " paper PSO 3.55", va="top", ha="right", fontsize="x-small", color="C0")
-    ax.text(ax.get_xlim()[1], 3.7, " paper CPSO 3.7", va="bottom", ha="right", fontsize="x-small")
+    pso, cpso = paper.value("fig10.pso_mean_mm_s"), paper.value("fig10.cpso_mean_mm_s")
+    ax.axhline(pso, color="C0", lw=0.8, alpha=0.6)
+    ax.axhline(cpso, color="k", lw=0.8, alpha=0.6)
+    ax.text(ax.get_xlim()[1], pso, f" paper PSO {pso:g}", va="top", ha="right", fontsize="x-small", color="C0")
+    ax.text(ax.get_xlim()[1], cpso, f" paper CPSO {cpso:g}", va="bottom", ha="right", fontsize="x-small")
     ax.set_xlabel("iteration")
     ax.set_ylabel("swarm-mean current speed (mm/s)")
     ax.set_title(title, fontsize="medium")

@@ -6,7 +6,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-PAPER_PSO_MM_S, PAPER_CPSO_MM_S = 3.55, 3.7
+from .. import paper
+
+PAPER_PSO_MM_S, PAPER_CPSO_MM_S = paper.value("fig10.pso_mean_mm_s"), paper.value("fig10.cpso_mean_mm_s")
 _COLOURS = {"pso": "tab:blue", "cpso": "tab:orange"}
 VERDICT_ORDER = ("reproduced", "not reproduced", "not shown", "contradicted", "reported")
 

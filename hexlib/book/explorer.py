@@ -34,7 +34,7 @@ def draw_explorer(robots, landscape, labels, robot: int = 0, frequency_hz: float
     import matplotlib.pyplot as plt
 
     from .. import simulate
-    from ..plotting import plot_speed_landscape
+    from .plotting import plot_speed_landscape
 
     if not 0 <= int(robot) < len(robots):
         raise ValueError(f"robot={robot!r}: valid range is 0..{len(robots) - 1}")

@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
+from .._validation import param_array
 from ..params import Robot
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, max_model_frequency_hz, pack
 from .equations import (
@@ -33,7 +34,7 @@ from .equations import (
     contact_forces,
     drive_voltages,
 )
-from .sim import SimSettings, _as_robots, _broadcast, _settings, timeline
+from .sim import SimSettings, as_robots, resolve_settings, timeline
 
 
 @njit(cache=True)
@@ -140,12 +141,12 @@ def reference_walking_speed(robot: Robot, frequency_hz: float, duty_cycle: float
     The timeline (settle, transient, measured whole cycles) is the same as
     :func:`hexlib.walking_speed` with the same settings, so the two numbers are directly comparable.
     """
-    s = _settings(settings, settings_kwargs)
-    robots = _as_robots([robot])
+    s = resolve_settings(settings, settings_kwargs)
+    robots = as_robots([robot])
     if len(robots) != 1:
         raise ValueError("reference_walking_speed takes a single Robot")
-    freq = _broadcast("frequency_hz", frequency_hz, 1, FREQ_MIN_HZ, FREQ_MAX_HZ, lo_open=False)
-    duty = _broadcast("duty_cycle", duty_cycle, 1, 0.0, 1.0, lo_open=True, hi_open=True)
+    freq = param_array(frequency_hz, "frequency_hz", 1, FREQ_MIN_HZ, FREQ_MAX_HZ, lo_open=False)
+    duty = param_array(duty_cycle, "duty_cycle", 1, 0.0, 1.0, lo_open=True, hi_open=True)
     if not (0 < rtol < 1e-3) or not (0 < atol < 1e-3):
         raise ValueError(f"rtol={rtol!r}, atol={atol!r}: valid range is (0, 1e-3)")
     P, LEG, TER, Y0, _ = pack(robots, freq, duty, np.array([1e-5]), s.settle_s)

@@ -70,7 +70,7 @@ class SimSettings:
                 raise ValueError(f"{name}={v!r} is invalid: valid range is [{lo:g}, {hi:g}]")
 
 
-def _settings(settings, kwargs) -> SimSettings:
+def resolve_settings(settings, kwargs) -> SimSettings:
     if settings is None:
         return SimSettings(**kwargs)
     if kwargs:
@@ -78,7 +78,7 @@ def _settings(settings, kwargs) -> SimSettings:
     return settings
 
 
-def _as_robots(robots) -> list:
+def as_robots(robots) -> list:
     if isinstance(robots, Robot):
         return [robots]
     try:
@@ -91,10 +91,6 @@ def _as_robots(robots) -> list:
         if not isinstance(r, Robot):
             raise ValueError(f"robots[{i}] is a {type(r).__name__}, expected hexlib.Robot")
     return lst
-
-
-def _broadcast(name, value, n, lo, hi, lo_open=True, hi_open=False):
-    return param_array(value, name, n, lo, hi, lo_open=lo_open, hi_open=hi_open)
 
 
 @dataclass(frozen=True)
@@ -170,13 +166,20 @@ def _check_finite(robots, freq, duty, out, what="walking_speed"):
 
 
 def _prepare(robots, frequency_hz, duty_cycle, s):
-    robots = _as_robots(robots)
+    robots = as_robots(robots)
     n = len(robots)
-    freq = _broadcast("frequency_hz", frequency_hz, n, FREQ_MIN_HZ, FREQ_MAX_HZ, lo_open=False)
-    duty = _broadcast("duty_cycle", duty_cycle, n, DUTY_MIN, DUTY_MAX, lo_open=True, hi_open=True)
+    freq = param_array(frequency_hz, "frequency_hz", n, FREQ_MIN_HZ, FREQ_MAX_HZ, lo_open=False)
+    duty = param_array(duty_cycle, "duty_cycle", n, DUTY_MIN, DUTY_MAX, lo_open=True, hi_open=True)
     dt = None if s.dt_s is None else np.full(n, float(s.dt_s))
     P, LEG, TER, Y0, dt = pack(robots, freq, duty, dt, s.settle_s, s.steps_per_period, s.dt_max_s)
     return robots, freq, duty, dt, P, LEG, TER, Y0
+
+
+def step_counts(robots, frequency_hz, duty_cycle, *, settings: SimSettings | None = None, **settings_kwargs) -> np.ndarray:
+    """Integration steps each robot's trial takes with these settings (full window), for cost estimates."""
+    s = resolve_settings(settings, settings_kwargs)
+    robots, freq, duty, dt, *_ = _prepare(robots, frequency_hz, duty_cycle, s)
+    return timeline(freq, dt, s).n_steps
 
 
 def _adaptive_tolerances(s: SimSettings) -> tuple[float, float]:
@@ -195,7 +198,7 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
     :class:`SimSettings`.  With ``return_details`` a :class:`SpeedDetails` is returned instead.
     Raises ``ValueError`` on bad input and :class:`SimulationDiverged` if any robot blows up.
     """
-    s = _settings(settings, settings_kwargs)
+    s = resolve_settings(settings, settings_kwargs)
     robots, freq, duty, dt, P, LEG, TER, Y0 = _prepare(robots, frequency_hz, duty_cycle, s)
     n = len(robots)
     tl = timeline(freq, dt, s)
@@ -271,7 +274,7 @@ def simulate(robot: Robot, frequency_hz: float, duty_cycle: float, *, settings: 
     """
     if not isinstance(robot, Robot):
         raise ValueError(f"robot must be a hexlib Robot, got {type(robot).__name__}")
-    s = _settings(settings, settings_kwargs)
+    s = resolve_settings(settings, settings_kwargs)
     robots, freq, duty, dt, P, LEG, TER, Y0 = _prepare([robot], frequency_hz, duty_cycle, s)
     tl = timeline(freq, dt, s)
     if record_every is None:

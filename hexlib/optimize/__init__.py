@@ -22,7 +22,7 @@ from .bayes import BayesianSearch
 from .clustering import canonical_labels, cluster_with_max_group, weighted_coordinates
 from .cpso import ClusteredParticleSwarm
 from .individual import IndividualAlgorithm
-from .objective import Evaluation, RobotSwarmObjective, SwarmObjective, as_objective, foot_height_feature
+from .objective import Evaluation, RobotSwarmObjective, SwarmObjective, as_objective
 from .population import PopulationAlgorithm
 from .pso import ParticleSwarm
 from .random_search import RandomSearch
@@ -50,7 +50,6 @@ __all__ = [
     "as_objective",
     "canonical_labels",
     "cluster_with_max_group",
-    "foot_height_feature",
     "initial_positions",
     "weighted_coordinates",
 ]

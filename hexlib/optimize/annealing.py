@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_choice, check_int, check_real
+from .._validation import check_choice, check_int, check_real
 from .base import BaseSwarmOptimizer, check_space
 
 __all__ = ["SimulatedAnnealing", "PROPOSALS"]

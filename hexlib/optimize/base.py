@@ -24,15 +24,14 @@ import time
 import numpy as np
 import pandas as pd
 
-from ._validation import auto_progress_allowed, check_generator, check_int, check_progress
+from .._validation import auto_progress_allowed, check_generator, check_int, check_progress
 from .objective import SwarmObjective, as_objective
 from .result import HISTORY_COLUMNS, SwarmOptimizationResult
 from .space import SearchSpace
 
 __all__ = ["BaseSwarmOptimizer", "RunState"]
 
-#: with ``progress="auto"`` a bar is shown when the remaining iterations are predicted
-#: (from the duration of the latest one, from iteration 2 on) to last longer (s)
+#: with ``progress="auto"`` a bar appears once a run has lasted this long (s)
 AUTO_PROGRESS_SECONDS = 5.0
 
 
@@ -45,33 +44,20 @@ def check_space(space):
 
 
 class _Progress:
-    """tqdm bar over iterations; ``"auto"`` starts it only when the run looks long."""
+    """tqdm bar over iterations; ``"auto"`` lets tqdm show it only once the run has lasted
+    :data:`AUTO_PROGRESS_SECONDS` (``tqdm(delay=...)``), so short runs leave no output."""
 
     def __init__(self, mode, total, desc):
-        self.mode, self.total, self.desc = mode, total, desc
         self.bar = None
-        self.done = 0
-        self.t_last = time.perf_counter()
-        if mode is True:
-            self._start()
+        if mode is True or (mode == "auto" and auto_progress_allowed()):
+            from tqdm.auto import tqdm
 
-    def _start(self):
-        from tqdm.auto import tqdm
-
-        self.bar = tqdm(total=self.total, desc=self.desc, unit="it", initial=self.done)
+            delay = AUTO_PROGRESS_SECONDS if mode == "auto" else 0.0
+            self.bar = tqdm(total=total, desc=desc, unit="it", delay=delay)
 
     def update(self):
-        self.done += 1
-        now = time.perf_counter()
         if self.bar is not None:
             self.bar.update(1)
-        elif self.mode == "auto" and 2 <= self.done < self.total and auto_progress_allowed():
-            # predict from the latest iteration: the first one carries one-off costs
-            # (lazy imports, JIT compilation) that would make every run look long
-            per_it = now - self.t_last
-            if per_it * (self.total - self.done) > AUTO_PROGRESS_SECONDS:
-                self._start()
-        self.t_last = now
 
     def close(self):
         if self.bar is not None:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_choice, check_int
+from .._validation import check_choice, check_int
 from .base import BaseSwarmOptimizer, check_space
 
 __all__ = ["BayesianSearch", "SAMPLERS"]

@@ -57,7 +57,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import check_choice, check_int, check_real
+from .._validation import check_choice, check_int, check_real
 
 __all__ = ["cluster_with_max_group", "weighted_coordinates", "canonical_labels", "Clustering", "LINKAGES",
            "NORMALIZATIONS", "METHODS"]

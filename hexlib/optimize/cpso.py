@@ -25,10 +25,10 @@ gain come from the extra attraction?).
 
 Sensing feature. With a :class:`~hexlib.optimize.objective.SwarmObjective` the
 objective's own feature is used. When ``run`` receives plain ``hexlib`` robots they
-are wrapped with ``feature`` (default: ``"foot_height"`` =
-``hexlib.sensing.FootHeightFeature(leg=0, phase_deg=90.0)``, the average foot height
-relative to the body at that drive phase over the measured cycles). The feature is
-only requested at clustering iterations.
+are wrapped with ``feature`` (default: ``"foot_height"`` = the project's feature,
+:func:`hexlib.sensing.chosen_feature`: the average foot height of one leg relative to
+the body at one drive phase over the measured cycles). The feature is only requested
+at clustering iterations.
 
 Defaults are Table I: ``w_swarm = 0.4``, ``w_self = 0.2``, ``w_inertia = 0.1``,
 ``w_sp = 1``, ``w_ss = 1``, ``w_group = 0.8``, ``max_group = 10``.
@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ._validation import check_choice, check_int, check_real
+from .._validation import check_choice, check_int, check_real
 from .clustering import LINKAGES, METHODS, NORMALIZATIONS, cluster_with_max_group
 from .objective import SwarmObjective, as_objective
 from .pso import ParticleSwarm

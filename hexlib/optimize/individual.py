@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import per_parameter
+from .._validation import per_parameter
 from .base import BaseSwarmOptimizer, check_space
 
 __all__ = ["IndividualAlgorithm"]
 
 
-class _FiniteDifferenceOptimizer(BaseSwarmOptimizer):
+class FiniteDifferenceOptimizer(BaseSwarmOptimizer):
     def _check_common(self, alpha, noise, min_delta, max_step, space):
         self.alpha = tuple(per_parameter(alpha, "alpha", low=0.0))
         self.noise = tuple(per_parameter(noise, "noise", low=0.0))
@@ -62,7 +62,7 @@ class _FiniteDifferenceOptimizer(BaseSwarmOptimizer):
         return self.space.enforce(x + step)
 
 
-class IndividualAlgorithm(_FiniteDifferenceOptimizer):
+class IndividualAlgorithm(FiniteDifferenceOptimizer):
     """Per-robot finite-difference hill climbing, eq. (1) of the paper.
 
     Parameters

@@ -18,8 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import param_array
-from ._validation import check_generator, check_real
+from .._validation import check_generator, check_real, param_array
 from .space import DEFAULT_BOUNDS
 
 __all__ = [
@@ -27,7 +26,6 @@ __all__ = [
     "SwarmObjective",
     "RobotSwarmObjective",
     "as_objective",
-    "foot_height_feature",
 ]
 
 
@@ -45,10 +43,6 @@ class Evaluation:
 
     speed_mm_s: np.ndarray
     feature: np.ndarray | None = None
-
-
-def _as_param_array(value, name, n, bounds):
-    return param_array(value, name, n, bounds[0], bounds[1])
 
 
 class SwarmObjective(abc.ABC):
@@ -114,8 +108,8 @@ class SwarmObjective(abc.ABC):
             Also compute the sensing feature (raises if the objective has none).
         """
         n = self.n_robots
-        f = _as_param_array(frequency_hz, "frequency_hz", n, self.bounds["frequency_hz"])
-        d = _as_param_array(duty_cycle, "duty_cycle", n, self.bounds["duty_cycle"])
+        f = param_array(frequency_hz, "frequency_hz", n, *self.bounds["frequency_hz"])
+        d = param_array(duty_cycle, "duty_cycle", n, *self.bounds["duty_cycle"])
         if need_feature and not self.has_feature:
             raise ValueError(
                 f"{type(self).__name__} has no sensing feature; configure one "
@@ -178,22 +172,13 @@ def _check_robots(robots):
     return robots
 
 
-def foot_height_feature(leg=0, phase_deg=90.0):
-    """Default sensing feature: average foot height relative to the body at one drive phase.
-
-    Thin lazy wrapper around :class:`hexlib.sensing.FootHeightFeature` (metres,
-    averaged over the measured cycles).
-    """
-    from hexlib.sensing import FootHeightFeature
-
-    return FootHeightFeature(leg=leg, phase_deg=phase_deg)
-
-
 def _resolve_feature(feature):
     if feature is None or callable(feature):
         return feature
     if feature == "foot_height":
-        return foot_height_feature()
+        from hexlib.sensing import chosen_feature
+
+        return chosen_feature()
     raise ValueError(
         "feature must be None, 'foot_height' or a callable details -> (n,) / (n, k) array; "
         f"got {feature!r}"
@@ -209,7 +194,7 @@ class RobotSwarmObjective(SwarmObjective):
     feature : None, "foot_height" or callable
         Sensing feature computed from the simulator details (``return_details=True``
         is only requested when a feature is needed). ``"foot_height"`` is
-        ``hexlib.sensing.FootHeightFeature(leg=0, phase_deg=90.0)``.
+        the project's feature, :func:`hexlib.sensing.chosen_feature`.
     noise_mm_s : float
         Standard deviation of additive Gaussian observation noise on the speed.
     sim_kwargs : dict, optional

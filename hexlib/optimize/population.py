@@ -18,12 +18,12 @@ always for a single-robot swarm) the slope term is skipped and only noise is app
 
 from __future__ import annotations
 
-from .individual import _FiniteDifferenceOptimizer
+from .individual import FiniteDifferenceOptimizer
 
 __all__ = ["PopulationAlgorithm"]
 
 
-class PopulationAlgorithm(_FiniteDifferenceOptimizer):
+class PopulationAlgorithm(FiniteDifferenceOptimizer):
     """Swarm-average-driven finite-difference update, eq. (2) of the paper.
 
     Parameters

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_choice, check_real
+from .._validation import check_choice, check_real
 from .base import BaseSwarmOptimizer, check_space
 
 __all__ = ["ParticleSwarm", "RAND_MODES"]

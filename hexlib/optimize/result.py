@@ -98,25 +98,87 @@ class SwarmOptimizationResult:
         last = self.history[self.history["iteration"] == self.history["iteration"].max()]
         return last.sort_values("robot")[["frequency_hz", "duty_cycle"]].to_numpy(dtype=float)
 
-    def plot(self, ax=None, kind="trajectories", **kwargs):
-        """Plot with :mod:`hexlib.plotting`.
+    # ------------------------------------------------------------------ analyses of the run
+    def steady_state_per_robot(self, column: str = "best_speed_mm_s", rel_tol: float = 0.05) -> pd.Series:
+        """Per robot, the first iteration from which its ``column`` trace stays within ``rel_tol`` of
+        its final value (:func:`hexlib.statistics.iterations_to_steady_state`), indexed by robot."""
+        from hexlib.statistics import iterations_to_steady_state
 
-        kind : {"trajectories", "mean", "sa", "clusters"}
-            speed per iteration per robot (Fig. 4/5 style), swarm-mean speed per
-            iteration (Fig. 10 style), annealing trace with accepted steps (Fig. 9
-            style), or the clustering scatter (CPSO).
+        mat = self.speed_matrix(column)
+        out = pd.Series({int(r): iterations_to_steady_state(mat[r].to_numpy(), rel_tol) for r in mat.columns})
+        out.index.name = "robot"
+        out.name = f"steady_{column}"
+        return out
+
+    def trajectory_summary(self, last: int = 10, min_change_mm_s: float = 0.05) -> pd.DataFrame:
+        """Per robot: where it started, ended and peaked, and how steady its last ``last`` iterations were.
+
+        Columns (speeds in mm/s): robot, start (iteration 0), final (last iteration), best (best tried),
+        ``last{N}_mean`` / ``last{N}_std`` (population std of the speed over the last N iterations),
+        ``last{N}_sign_flips`` (:func:`hexlib.statistics.sign_flips` of the speed over those iterations
+        with ``min_change_mm_s``), ``last{N}_freq_std_hz`` and ``last{N}_duty_std`` (std of the tried
+        parameters); over the whole run, ``max_freq_step_hz`` / ``max_duty_step``, the largest change of
+        a tried parameter from one iteration to the next.
         """
-        from hexlib import plotting
+        from hexlib.statistics import sign_flips
 
-        kinds = {
-            "trajectories": plotting.plot_speed_trajectories,
-            "mean": plotting.plot_mean_speed,
-            "sa": plotting.plot_annealing_trace,
-            "clusters": plotting.plot_clusters,
-        }
-        if kind not in kinds:
-            raise ValueError(f"kind must be one of {tuple(kinds)}; got {kind!r}")
-        return kinds[kind](self, ax=ax, **kwargs)
+        if int(last) < 2:
+            raise ValueError(f"last={last} must be >= 2")
+        last = int(last)
+        h = self.history.sort_values(["robot", "iteration"])
+        n_it = h["iteration"].nunique()
+        if last > n_it:
+            raise ValueError(f"last={last} exceeds the {n_it} iterations of the run")
+        rows = []
+        for r, g in h.groupby("robot", sort=True):
+            v = g["speed_mm_s"].to_numpy()
+            tail = g.iloc[-last:]
+            vt = tail["speed_mm_s"].to_numpy()
+            rows.append({"robot": int(r), "start": v[0], "final": v[-1], "best": v.max(),
+                         f"last{last}_mean": vt.mean(), f"last{last}_std": vt.std(),
+                         f"last{last}_sign_flips": sign_flips(vt, min_change_mm_s),
+                         f"last{last}_freq_std_hz": tail["frequency_hz"].std(ddof=0),
+                         f"last{last}_duty_std": tail["duty_cycle"].std(ddof=0),
+                         "max_freq_step_hz": float(np.abs(np.diff(g["frequency_hz"].to_numpy())).max(initial=0.0)),
+                         "max_duty_step": float(np.abs(np.diff(g["duty_cycle"].to_numpy())).max(initial=0.0))})
+        return pd.DataFrame(rows)
+
+    def annealing_acceptance(self) -> pd.DataFrame:
+        """Simulated Annealing runs: per robot, proposals, accepted steps, of which faster / slower than
+        the state they replaced, and the last accepted step.
+
+        Iteration 0 (the start point, recorded as accepted) is not a proposal and is not counted.
+        """
+        h = self.history
+        if "current_speed_mm_s" not in h.columns:
+            raise ValueError(f"annealing_acceptance needs a SimulatedAnnealing result, not {self.algorithm}")
+        rows = []
+        for r, g in h.sort_values(["robot", "iteration"]).groupby("robot", sort=True):
+            prev = g["current_speed_mm_s"].shift(1).to_numpy()[1:]
+            tried = g["speed_mm_s"].to_numpy()[1:]
+            acc = g["accepted"].to_numpy(dtype=bool, na_value=False)[1:]
+            its = g["iteration"].to_numpy()[1:]
+            faster = acc & (tried > prev)
+            rows.append({"robot": int(r), "proposals": int(acc.size), "accepted": int(acc.sum()),
+                         "accepted_faster": int(faster.sum()), "accepted_slower": int((acc & ~faster).sum()),
+                         "last_accepted_step": int(its[acc].max()) if acc.any() else 0})
+        return pd.DataFrame(rows)
+
+    def cluster_table(self, iteration=None) -> pd.DataFrame:
+        """Clustered PSO runs: the clustering of one iteration (default: the first) as robot, group,
+        group_size, speed_mm_s, feature (raw value of the sensing feature) and the normalised inputs."""
+        df = self.clustering_
+        if df is None:
+            raise ValueError(f"no clustering recorded (only ClusteredParticleSwarm results have one, not {self.algorithm})")
+        it = df["iteration"].min() if iteration is None else iteration
+        d = df[df["iteration"] == it].sort_values("robot").reset_index(drop=True)
+        if d.empty:
+            raise ValueError(f"no clustering at iteration {it}")
+        size = d.groupby("group")["robot"].transform("size")
+        out = d[["robot", "group"]].copy()
+        out["group_size"] = size.to_numpy()
+        rest = [c for c in d.columns if c not in ("iteration", "robot", "group")]
+        return pd.concat([out, d[rest]], axis=1)
 
     def __repr__(self):
         return (

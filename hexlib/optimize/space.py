@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import PARAMETER_NAMES, check_choice, check_generator, check_int
+from .._validation import PARAMETER_NAMES, check_choice, check_generator, check_int
 
 __all__ = ["SearchSpace", "initial_positions", "PARAMETER_NAMES", "DEFAULT_BOUNDS"]
 

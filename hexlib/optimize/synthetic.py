@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_generator, check_int, check_real
+from .._validation import check_generator, check_int, check_real
 from .objective import SwarmObjective
 from .space import DEFAULT_BOUNDS
 

@@ -1,9 +1,9 @@
-"""Helpers of hexlib.experiments used by notebooks 04-06, on cheap synthetic swarms."""
+"""Analyses of a run (result methods, hexlib.statistics, the notebook tables), on cheap synthetic swarms."""
 
 import numpy as np
 import pytest
 
-from hexlib import experiments as ex
+from hexlib.book.tables import mean_speed_table
 from hexlib.optimize import (
     ClusteredParticleSwarm,
     IndividualAlgorithm,
@@ -12,23 +12,24 @@ from hexlib.optimize import (
     Sphere,
     TwoFamilySwarm,
 )
+from hexlib.statistics import iterations_to_steady_state, sign_flips
 
 
 def test_sign_flips_counts_reversals_and_ignores_small_steps():
-    assert ex.sign_flips([0, 1, 0, 1, 0]) == 3
-    assert ex.sign_flips([0, 1, 2, 3]) == 0
-    assert ex.sign_flips([0, 1, 0.99, 2], min_change=0.05) == 0
-    assert ex.sign_flips([0, 1, 0.99, 2]) == 2
-    assert ex.sign_flips([1.0]) == 0
+    assert sign_flips([0, 1, 0, 1, 0]) == 3
+    assert sign_flips([0, 1, 2, 3]) == 0
+    assert sign_flips([0, 1, 0.99, 2], min_change=0.05) == 0
+    assert sign_flips([0, 1, 0.99, 2]) == 2
+    assert sign_flips([1.0]) == 0
     with pytest.raises(ValueError):
-        ex.sign_flips([0, np.nan, 1])
+        sign_flips([0, np.nan, 1])
     with pytest.raises(ValueError):
-        ex.sign_flips([0, 1], min_change=-1)
+        sign_flips([0, 1], min_change=-1)
 
 
 def test_trajectory_summary_matches_history():
     res = IndividualAlgorithm().run(Sphere(n_robots=4), 12, rng=np.random.default_rng(0), progress=False)
-    s = ex.trajectory_summary(res, last=5)
+    s = res.trajectory_summary(last=5)
     assert list(s["robot"]) == [0, 1, 2, 3]
     mat = res.speed_matrix()
     np.testing.assert_allclose(s["start"], mat.iloc[0])
@@ -38,31 +39,31 @@ def test_trajectory_summary_matches_history():
     f = res.speed_matrix("frequency_hz")
     np.testing.assert_allclose(s["max_freq_step_hz"], f.diff().abs().max())
     with pytest.raises(ValueError):
-        ex.trajectory_summary(res, last=13)
+        res.trajectory_summary(last=13)
     with pytest.raises(ValueError):
-        ex.trajectory_summary(res, last=1)
+        res.trajectory_summary(last=1)
 
 
 def test_annealing_acceptance_agrees_with_the_optimizer():
     res = SimulatedAnnealing().run(Sphere(n_robots=5), 30, rng=np.random.default_rng(1), progress=False)
-    acc = ex.annealing_acceptance(res)
+    acc = res.annealing_acceptance()
     np.testing.assert_array_equal(acc["accepted"], res.extra["n_accepted"])
     assert (acc["accepted_faster"] + acc["accepted_slower"] == acc["accepted"]).all()
     assert (acc["proposals"] == 29).all()
     assert (acc["last_accepted_step"] <= 29).all()
     pso = ParticleSwarm().run(Sphere(n_robots=5), 3, rng=np.random.default_rng(1), progress=False)
     with pytest.raises(ValueError):
-        ex.annealing_acceptance(pso)
+        pso.annealing_acceptance()
 
 
 def test_steady_state_per_robot_and_mean_speed_table():
     sw = Sphere(n_robots=6)
     res = ParticleSwarm().run(sw, 8, rng=np.random.default_rng(2), progress=False)
-    st = ex.steady_state_per_robot(res, "best_speed_mm_s", 0.05)
+    st = res.steady_state_per_robot("best_speed_mm_s", 0.05)
     mat = res.speed_matrix("best_speed_mm_s")
     for r in mat.columns:
-        assert st[r] == ex.iterations_to_steady_state(mat[r].to_numpy(), 0.05)
-    tab = ex.mean_speed_table({"PSO": res, "Other": res})
+        assert st[r] == iterations_to_steady_state(mat[r].to_numpy(), 0.05)
+    tab = mean_speed_table({"PSO": res, "Other": res})
     assert list(tab.columns) == ["iteration", "pso_mean_speed_mm_s", "pso_mean_best_speed_mm_s",
                                  "other_mean_speed_mm_s", "other_mean_best_speed_mm_s"]
     np.testing.assert_allclose(tab["pso_mean_speed_mm_s"], res.mean_speed_per_iteration())
@@ -72,7 +73,7 @@ def test_steady_state_per_robot_and_mean_speed_table():
 def test_cluster_table_has_one_row_per_robot_and_consistent_sizes():
     sw = TwoFamilySwarm(n_robots=24, rng=np.random.default_rng(3))
     res = ClusteredParticleSwarm(max_group=5).run(sw, 3, rng=np.random.default_rng(4), progress=False)
-    ct = ex.cluster_table(res)
+    ct = res.cluster_table()
     assert len(ct) == 24 and ct["robot"].tolist() == list(range(24))
     np.testing.assert_array_equal(ct["group"], res.groups_)
     sizes = ct.groupby("group")["robot"].transform("size")
@@ -81,4 +82,4 @@ def test_cluster_table_has_one_row_per_robot_and_consistent_sizes():
     assert {"speed_mm_s", "feature", "speed_norm", "feature_norm"} <= set(ct.columns)
     pso = ParticleSwarm().run(sw, 2, rng=np.random.default_rng(4), progress=False)
     with pytest.raises(ValueError):
-        ex.cluster_table(pso)
+        pso.cluster_table()

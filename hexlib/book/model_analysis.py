@@ -1,4 +1,4 @@
-"""Analysis helpers for the dynamic model: leg modal data, mode shapes, free-leg response, sweeps.
+"""Analyses of the dynamic model notebook (00): leg modal data, mode shapes, free-leg response, sweeps.
 
 Everything here is derived from a :class:`hexlib.params.Robot` with the same recipe as
 :mod:`hexlib.model.assemble` (composite section -> cantilever with tip mass), so the numbers agree
@@ -27,11 +27,12 @@ from itertools import product
 import numpy as np
 import pandas as pd
 
-from .._validation import check_in_range
+from .._validation import grid_axis
+from ..landscape import best_per_robot, speed_landscape
+from ..model import beam
+from ..model.assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, leg_geometry, leg_modes
+from ..model.sim import DUTY_MAX, DUTY_MIN, SimSettings, Trajectory, walking_speed
 from ..params import LEG_NAMES, N_LEGS, TRIPOD, Robot
-from . import beam
-from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, leg_geometry, leg_modes
-from .sim import DUTY_MAX, DUTY_MIN, SimSettings, Trajectory, _as_robots, walking_speed
 
 __all__ = ["leg_mode_table", "mode_shapes", "free_leg_response", "resonance_peaks", "foot_excursion", "dominant_frequency",
            "speed_sweep", "time_step_study", "time_step_summary", "best_gait"]
@@ -48,17 +49,6 @@ def _check_leg(leg) -> int:
     if isinstance(leg, bool) or not isinstance(leg, (int, np.integer)) or not 0 <= leg < N_LEGS:
         raise ValueError(f"leg={leg!r} is invalid: valid range is 0..{N_LEGS - 1} ({', '.join(LEG_NAMES)})")
     return int(leg)
-
-
-def _as_1d(name: str, value, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> np.ndarray:
-    """Scalar or 1-d array of finite numbers inside [lo, hi] (ends open on request) -> 1-d float array."""
-    try:
-        a = np.atleast_1d(np.asarray(value, dtype=float))
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} is invalid: expected a number or a 1-d sequence of numbers") from None
-    if a.ndim != 1 or a.size == 0:
-        raise ValueError(f"{name} must be a scalar or a non-empty 1-d sequence, got shape {a.shape}")
-    return check_in_range(name, a, lo, hi, lo_open=lo_open, hi_open=hi_open)
 
 
 def _close(a, b):
@@ -154,7 +144,7 @@ def free_leg_response(robot: Robot, frequency_hz, leg: int = 0) -> pd.DataFrame:
     """
     robot = _check_robot(robot)
     leg = _check_leg(leg)
-    f = _as_1d("frequency_hz", frequency_hz, 0.0, math.inf)
+    f = grid_axis("frequency_hz", frequency_hz, 0.0, math.inf)
     m = leg_modes(robot)
     w = 2.0 * np.pi * f
     qv = m.gain_v_n_per_v[leg] / (m.stiff_v_n_m[leg] - m.mass_v_kg[leg] * w**2 + 1j * m.damp_v_n_s_m[leg] * w)
@@ -243,7 +233,7 @@ def dominant_frequency(time_s, values) -> float:
     ``time_s``: sample times (s), uniform spacing; ``values``: the signal (any unit), same length.
     The resolution is 1 / (duration) Hz.
     """
-    t = _as_1d("time_s", time_s, -math.inf, math.inf)
+    t = grid_axis("time_s", time_s, -math.inf, math.inf)
     try:
         v = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
@@ -276,23 +266,11 @@ def speed_sweep(robots, frequency_hz, duty_cycle, *, settings: SimSettings | Non
     feet carrying a normal force during the measured window, -) and ``dt_s`` (time step used, s).
     Row order: robot-major, then frequency, then duty cycle.
     """
-    robots = _as_robots(robots)
-    f = _as_1d("frequency_hz", frequency_hz, FREQ_MIN_HZ, FREQ_MAX_HZ)
-    d = _as_1d("duty_cycle", duty_cycle, DUTY_MIN, DUTY_MAX, lo_open=True, hi_open=True)
-    idx = np.array(list(product(range(len(robots)), range(f.size), range(d.size))), dtype=int)
-    batch = [robots[i] for i in idx[:, 0]]
-    det = walking_speed(batch, f[idx[:, 1]], d[idx[:, 2]], settings=settings, return_details=True,
-                        **settings_kwargs)
-    return pd.DataFrame({
-        "robot": [robots[i].label for i in idx[:, 0]],
-        "robot_index": idx[:, 0],
-        "frequency_hz": f[idx[:, 1]],
-        "duty_cycle": d[idx[:, 2]],
-        "speed_mm_s": det.speed_mm_s,
-        "lateral_speed_mm_s": det.lateral_speed_mm_s,
-        "contact_fraction": det.contact_fraction,
-        "dt_s": det.dt_s,
-    })
+    tab = speed_landscape(robots, frequency_hz, duty_cycle, settings=settings,
+                          details=("lateral_speed_mm_s", "contact_fraction", "dt_s"), **settings_kwargs)
+    tab = tab.rename(columns={"robot": "robot_index", "label": "robot"})
+    return tab[["robot", "robot_index", "frequency_hz", "duty_cycle", "speed_mm_s", "lateral_speed_mm_s",
+                "contact_fraction", "dt_s"]]
 
 
 def time_step_study(robot: Robot, points, dt_s=(2e-5, 1e-5, 5e-6, 2.5e-6), settle_s=(0.02,), *,
@@ -316,10 +294,10 @@ def time_step_study(robot: Robot, points, dt_s=(2e-5, 1e-5, 5e-6, 2.5e-6), settl
         raise ValueError("points must be a sequence of (frequency_hz, duty_cycle) pairs") from None
     if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] == 0:
         raise ValueError(f"points must be a non-empty sequence of (frequency_hz, duty_cycle) pairs, got shape {pts.shape}")
-    f = _as_1d("points[:, 0] (frequency_hz)", pts[:, 0], FREQ_MIN_HZ, FREQ_MAX_HZ)
-    d = _as_1d("points[:, 1] (duty_cycle)", pts[:, 1], DUTY_MIN, DUTY_MAX, lo_open=True, hi_open=True)
-    dts = _as_1d("dt_s", dt_s, 1e-8, 1e-4)
-    settles = _as_1d("settle_s", settle_s, 0.0, 10.0)
+    f = grid_axis("points[:, 0] (frequency_hz)", pts[:, 0], FREQ_MIN_HZ, FREQ_MAX_HZ)
+    d = grid_axis("points[:, 1] (duty_cycle)", pts[:, 1], DUTY_MIN, DUTY_MAX, lo_open=True, hi_open=True)
+    dts = grid_axis("dt_s", dt_s, 1e-8, 1e-4)
+    settles = grid_axis("settle_s", settle_s, 0.0, 10.0)
     frames = []
     for dt, st in product(dts, settles):
         det = walking_speed([robot] * f.size, f, d, settings=settings, return_details=True,
@@ -398,16 +376,6 @@ def time_step_summary(study: pd.DataFrame, default_dt_s: float | None = None, se
 
 
 def best_gait(sweep: pd.DataFrame, column: str = "speed_mm_s") -> pd.DataFrame:
-    """The row of the largest ``column`` for every robot of a :func:`speed_sweep` table.
-
-    Returns one row per ``robot_index`` (sorted), with the sweep's columns; ties go to the first row.
-    """
-    if not isinstance(sweep, pd.DataFrame):
-        raise ValueError(f"sweep must be a pandas DataFrame from speed_sweep, got {type(sweep).__name__}")
-    for c in ("robot_index", column):
-        if c not in sweep.columns:
-            raise ValueError(f"sweep has no column {c!r} (expected a speed_sweep table)")
-    if sweep.empty:
-        raise ValueError("sweep is empty")
-    i = sweep.groupby("robot_index")[column].idxmax()
-    return sweep.loc[i.to_numpy()].reset_index(drop=True)
+    """The row of the largest ``column`` for every robot of a :func:`speed_sweep` table
+    (:func:`hexlib.landscape.best_per_robot` by ``robot_index``; ties go to the first row)."""
+    return best_per_robot(sweep, column=column, robot="robot_index")

@@ -1,4 +1,4 @@
-"""Matplotlib helpers for the swarm-optimisation figure types of the paper.
+"""Figures of the notebooks (notebook layer): the paper's figure types and the model notebook's plots.
 
 * :func:`plot_speed_trajectories` - speed of every robot against iteration (Figs. 4, 5);
 * :func:`plot_annealing_trace` - one robot's annealing trace with accepted steps
@@ -155,7 +155,7 @@ def plot_clusters(result, ax=None, iteration=None, feature_column="feature_norm"
 
 
 # ============================================================================ dynamic-model figures
-# (notebook 00_dynamic_model).  Inputs are the tables of :mod:`hexlib.model.analysis`.
+# (notebook 00_dynamic_model).  Inputs are the tables of :mod:`hexlib.book.model_analysis`.
 
 __all__ += [
     "plot_mode_shapes",
@@ -171,7 +171,7 @@ _MODE_COLOR = {0: "C0", 1: "C3", 2: "C1"}
 
 
 def plot_mode_shapes(shapes, ax=None, frequencies=None):
-    """Tip-normalised leg mode shapes (a :func:`hexlib.model.analysis.mode_shapes` table).
+    """Tip-normalised leg mode shapes (a :func:`hexlib.book.model_analysis.mode_shapes` table).
 
     Kept modes V1/H1 solid, second bending modes dashed and labelled "dropped".
     ``frequencies``: optional mapping mode name -> Hz added to the legend labels.
@@ -195,7 +195,7 @@ def plot_mode_shapes(shapes, ax=None, frequencies=None):
 
 
 def plot_free_leg_response(resp, ax=None, f_v=None, f_h=None, columns=None):
-    """Amplitude (um/V, log-log) of a :func:`hexlib.model.analysis.free_leg_response` table.
+    """Amplitude (um/V, log-log) of a :func:`hexlib.book.model_analysis.free_leg_response` table.
 
     ``f_v`` / ``f_h``: leg natural frequencies (Hz), drawn as vertical lines.
     """
@@ -217,7 +217,7 @@ def plot_free_leg_response(resp, ax=None, f_v=None, f_h=None, columns=None):
 
 
 def plot_foot_trajectory(exc, axes=None, traj=None, title=None):
-    """Foot motion in stance and flight from a :func:`hexlib.model.analysis.foot_excursion` table.
+    """Foot motion in stance and flight from a :func:`hexlib.book.model_analysis.foot_excursion` table.
 
     (a) foot z vs x relative to the body, coloured by contact mode (air / stick / slip); (b) gap vs
     time with stance (contact) shaded and the leg's drive voltage; (c) body x vs time over the whole
@@ -284,7 +284,7 @@ def plot_foot_trajectory(exc, axes=None, traj=None, title=None):
 
 
 def plot_speed_sweep(sweep, ax=None, reference=None, f_v=None, f_h=None, reference_label="reference"):
-    """Speed vs frequency, one line per duty cycle, from a :func:`hexlib.model.analysis.speed_sweep` table.
+    """Speed vs frequency, one line per duty cycle, from a :func:`hexlib.book.model_analysis.speed_sweep` table.
 
     ``reference``: optional (frequency_hz, speed_mm_s) arrays drawn as open markers with
     ``reference_label``; ``f_v`` / ``f_h``: leg natural frequencies (Hz) as vertical lines.
@@ -312,7 +312,7 @@ def plot_speed_sweep(sweep, ax=None, reference=None, f_v=None, f_h=None, referen
 def plot_dt_sensitivity(study, ax=None, reference_dt=None, settle_s=None, sensitive=()):
     """|speed(dt) - speed(finest dt)| vs dt (log-log) per gait point, with a first-order guide.
 
-    ``study``: a :func:`hexlib.model.analysis.time_step_study` table; ``settle_s``: which settle time
+    ``study``: a :func:`hexlib.book.model_analysis.time_step_study` table; ``settle_s``: which settle time
     to use (default: the smallest); ``reference_dt``: the reference step (default: the smallest);
     ``sensitive``: (frequency_hz, duty_cycle) pairs drawn dotted and marked "sensitive".
     """
@@ -380,7 +380,7 @@ def _mark_modes(ax, f_v=None, f_h=None, color="w"):
 def plot_speed_landscape(landscape, ax=None, robot=0, f_v=None, f_h=None, vmax=None, cmap="viridis",
                          colorbar=True, mark_best=True):
     """Heat map of one robot's speed over the (frequency x duty cycle) grid of a
-    :func:`hexlib.experiments.speed_landscape` table, with the leg modes and the grid optimum marked.
+    :func:`hexlib.landscape.speed_landscape` table, with the leg modes and the grid optimum marked.
     Returns (ax, image)."""
     ax = _axes(ax)
     sub = landscape[landscape["robot"] == robot]
@@ -412,7 +412,7 @@ def plot_speed_landscape(landscape, ax=None, robot=0, f_v=None, f_h=None, vmax=N
 
 def plot_phase_plot(samples, ax=None, legs=range(6), value="z_um", max_cycles=None, alpha=0.15, lw=0.5):
     """Phase plot (Fig. 6 style): foot displacement vs drive phase, every measured cycle overlaid,
-    one colour per leg, from a :func:`hexlib.experiments.foot_phase_samples` table."""
+    one colour per leg, from a :func:`hexlib.book.tables.foot_phase_samples` table."""
     ax = _axes(ax)
     for leg in legs:
         g = samples[samples["leg"] == leg]
@@ -440,7 +440,7 @@ def plot_phase_plot(samples, ax=None, legs=range(6), value="z_um", max_cycles=No
 
 def plot_feature_heatmap(scan, ax=None, measure="z", value="abs_rho", leg_names=None, best=None):
     """|Spearman rho| (or ``value``) of every (leg, phase) candidate of one measure of a
-    :func:`hexlib.experiments.feature_scan` table; ``best``: (leg, phase_deg) to mark."""
+    :func:`hexlib.sensing.feature_scan` table; ``best``: (leg, phase_deg) to mark."""
     ax = _axes(ax)
     sub = scan[scan["measure"] == measure]
     piv = sub.pivot(index="leg", columns="phase_deg", values=value).sort_index()
@@ -489,3 +489,115 @@ def plot_paired_differences(paired, ax=None, label_col="b", names=None, xlabel="
     ax.set_yticklabels([(names or {}).get(v, v) for v in paired[label_col]])
     ax.set_xlabel(xlabel)
     return ax
+
+
+# ---------------------------------------------------------------------------- figures of single notebooks
+def plot_atlas_fidelity(fid, ax=None):
+    """Atlas (bilinear) vs simulated speed at off-grid trials, a :func:`hexlib.atlas.fidelity_check` table."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(4.5, 4.5))
+    v_sim, v_atl = fid["simulated_mm_s"].to_numpy(), fid["atlas_mm_s"].to_numpy()
+    ax.scatter(v_sim, v_atl, s=14)
+    lim = [min(v_sim.min(), v_atl.min()), max(v_sim.max(), v_atl.max())]
+    ax.plot(lim, lim, "k--", lw=0.8)
+    ax.set_xlabel("simulated speed (mm/s)")
+    ax.set_ylabel("atlas (bilinear) speed (mm/s)")
+    ax.set_title("off-grid trials: atlas vs simulator", fontsize="medium")
+    return ax
+
+
+def _grid_image(ax, values, xticklabels, yticklabels, xlabel, ylabel, title, vmin=None, vmax=None):
+    """A parameter grid as an image, one tick per grid value."""
+    im = ax.imshow(values, origin="lower", cmap="viridis", vmin=vmin, vmax=vmax, aspect="auto")
+    ax.set_xticks(range(len(xticklabels)))
+    ax.set_xticklabels(xticklabels)
+    ax.set_yticks(range(len(yticklabels)))
+    ax.set_yticklabels(yticklabels)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize="medium")
+    return im
+
+
+def plot_sensitivity_maps(cpso_grid, pso_grid, w_group, max_group, w_inertia, w_swarm, w_self):
+    """CPSO (w_group x max_group) and PSO (w_swarm x w_self, one panel per w_inertia) maps of the final
+    deployed / oracle ratio, with every cell's value; returns the figure."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 1 + len(w_inertia), figsize=(18, 4))
+    cg = cpso_grid.to_numpy()
+    im = _grid_image(axes[0], cg, [f"{w:g}" for w in w_group], max_group, "w_group", "max_group",
+                     "CPSO: final deployed / oracle")
+    fig.colorbar(im, ax=axes[0], label="deployed / oracle")
+    mid = np.nanmean([np.nanmin(cg), np.nanmax(cg)])
+    for (i, j), v in np.ndenumerate(cg):  # dark text on the light (yellow) end of viridis
+        axes[0].text(j, i, f"{v:.3f}", ha="center", va="center", color="k" if v > mid else "w", fontsize="small")
+    vmin, vmax = pso_grid["mean"].min(), pso_grid["mean"].max()
+    for k, c in enumerate(w_inertia):
+        m = pso_grid[pso_grid["w_inertia"] == c].pivot(index="w_self", columns="w_swarm", values="mean")
+        ax = axes[k + 1]
+        imp = _grid_image(ax, m.to_numpy(), [f"{w:g}" for w in w_swarm], [f"{w:g}" for w in w_self], "w_swarm",
+                          "w_self", f"PSO, w_inertia = {c:g}", vmin=vmin, vmax=vmax)
+        for (i, j), v in np.ndenumerate(m.to_numpy()):
+            ax.text(j, i, f"{v:.3f}", ha="center", va="center", color="k" if v > (vmin + vmax) / 2 else "w",
+                    fontsize="small")
+    fig.colorbar(imp, ax=axes[1:], label="deployed / oracle (PSO panels)")
+    return fig
+
+
+def plot_run_trajectories(res, grid_best, params, title):
+    """Speed per robot of one run with each robot's grid best marked at the right edge, plus one panel
+    per searched parameter (its tried values); returns the figure."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 1 + len(params), figsize=(5.2 * (1 + len(params)), 4.2))
+    ax = axes[0]
+    plot_speed_trajectories(res, ax=ax)
+    for r in range(res.n_robots):  # each robot's grid best as a triangle at the right edge
+        ax.plot(res.n_iterations - 0.4, grid_best.loc[r, "best_speed_mm_s"], "<", color=f"C{r}", ms=7,
+                label="grid best (right edge)" if r == 0 else None)
+    ax.legend(fontsize="x-small", ncol=2)
+    ax.set_title("(a) speed per robot")
+    units = {"frequency_hz": "Frequency (Hz)", "duty_cycle": "Duty cycle (-)"}
+    for ax, p in zip(axes[1:], params):
+        plot_speed_trajectories(res, ax=ax, column=p)
+        ax.set_ylabel(units[p])
+        ax.set_title(f"({'bc'[params.index(p)]}) tried {units[p].split(' (')[0].lower()}")
+        ax.get_legend().remove()
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_sa_vs_pso(sa, pso, land, robot, start, pso_mean, grid_best, grid_label):
+    """Fig. 9 of one robot: (a) its SA trace against its PSO trace and the PSO swarm mean, with the grid
+    best; (b) its speed on the grid with both search paths. Returns the figure."""
+    import matplotlib.pyplot as plt
+
+    hs = sa.history[sa.history["robot"] == robot].sort_values("iteration")
+    hp_ = pso.history[pso.history["robot"] == robot].sort_values("iteration")
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 5), gridspec_kw={"width_ratios": [1.25, 1]})
+    plot_annealing_trace(sa, ax=ax0, robot=robot, pso_result=pso, pso_robot=robot)
+    ax0.plot(hs["iteration"], hs["best_speed_mm_s"].to_numpy(), ":", color="C1", lw=2, label="SA best so far")
+    ax0.plot(hp_["iteration"], hp_["best_speed_mm_s"].to_numpy(), ":", color="C0", lw=2,
+             label=f"PSO robot {robot} personal best")
+    ax0.plot(np.arange(len(pso_mean)), pso_mean, "-.", color="C2", lw=1.2, label=f"PSO swarm mean ({pso.n_robots} robots)")
+    ax0.axhline(grid_best.best_speed_mm_s, color="k", lw=0.8, ls="--", label=f"grid best {grid_best.best_speed_mm_s:.2f} mm/s")
+    ax0.set_xlabel("Trial of the robot (SA step / PSO iteration)")
+    ax0.legend(fontsize="x-small", loc="best")
+    ax0.set_title(f"(a) robot {robot}: SA alone vs PSO in a swarm of {pso.n_robots}")
+    piv = land.pivot(index="duty_cycle", columns="frequency_hz", values="speed_mm_s")
+    mesh = ax1.pcolormesh(piv.columns, piv.index, piv.to_numpy(), shading="nearest", cmap="viridis")
+    fig.colorbar(mesh, ax=ax1, label="Speed (mm/s)")
+    ax1.plot(hs["current_frequency_hz"], hs["current_duty_cycle"], "-o", color="C1", ms=3, lw=1.2, label="SA state")
+    ax1.plot(hp_["frequency_hz"], hp_["duty_cycle"], "-s", color="w", mec="C0", ms=4, lw=1.0, label=f"PSO robot {robot} tried")
+    ax1.plot(*start, "k*", ms=12, label="common start")
+    ax1.plot(grid_best.best_frequency_hz, grid_best.best_duty_cycle, "rX", ms=10, label="grid best")
+    ax1.set_xlabel("Frequency (Hz)")
+    ax1.set_ylabel("Duty cycle (-)")
+    ax1.set_title(f"(b) the robot's speed on the {grid_label} grid, and both paths")
+    ax1.legend(fontsize="x-small", loc="best")
+    fig.tight_layout()
+    return fig
