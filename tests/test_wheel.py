@@ -15,13 +15,15 @@ def test_wheel_works_outside_the_checkout(tmp_path):
     site = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(whl)],
                    check=True, cwd=tmp_path)
-    code = ("import hexlib, pathlib; r = hexlib.nominal_robot(); "
+    code = ("import hexlib, hexlib.sensing, hexlib.paper, pathlib; r = hexlib.nominal_robot(); "
             "v = hexlib.walking_speed([r], 800.0, 0.5, transient_s=0.02, window_s=0.02)[0]; "
-            "print(pathlib.Path(hexlib.__file__).resolve().parent, hexlib.__version__, v)")
+            "print(pathlib.Path(hexlib.__file__).resolve().parent, hexlib.__version__, v, "
+            "hexlib.sensing.chosen_feature().channel_name, hexlib.paper.value('fig10.pso_mean_mm_s'))")
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
                          env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin", "HOME": str(tmp_path)})
     assert out.returncode == 0, out.stderr[-2000:]
-    where, version, speed = out.stdout.split()
+    where, version, speed, feature, pso = out.stdout.split()
+    assert (feature, pso) == ("z_L3_340", "3.55")  # the shipped feature and paper numbers come with the wheel
     assert Path(where) == (site / "hexlib").resolve()  # the wheel, not the checkout
     assert version != "0+unknown"
     assert float(speed) == float(speed)  # finite number, not NaN
