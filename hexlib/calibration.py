@@ -23,6 +23,7 @@ from .landscape import FAST_MM_S, SLOW_MM_S
 from .optimize import ParticleSwarm
 from .optimize.space import SearchSpace, initial_positions
 from .params import DATA_DIR, knob_setting
+from .sensing import feature_stamp
 from .statistics import t_interval
 from .swarm import sample_swarm
 
@@ -444,10 +445,13 @@ def load_tables(directory: Path | str | None = None, amendment: int | None = Non
     if not stamp.exists():
         raise FileNotFoundError(f"{stamp} is missing: run `make calibration` "
                                 "(python -m hexlib.calibration run screen|refine|confirm|heldout)")
-    if stamp.read_text().strip() != protocol_digest(amendment=amendment):
+    from .sensing import stamp_is_current
+
+    ok, why = stamp_is_current(stamp.read_text(), protocol_digest(amendment=amendment))
+    if not ok:
         raise StaleCalibrationError(
-            f"the calibration tables in {d} were computed from another model, parameter file or protocol "
-            "than the current one; recompute them with `make calibration`")
+            f"the calibration tables in {d} were computed with another {why} than the current one; "
+            "recompute them with `make calibration`")
     out = {}
     for name, stage in _STAGE_OF.items():
         path = d / (f"{name}.json" if name == "chosen_point" else f"{name}.csv")
@@ -528,7 +532,7 @@ def main(argv=None) -> int:
             tab = run_heldout(proto, point, cache_dir=cache)
             tab.to_csv(out / "heldout_runs.csv", index=False)
             heldout_verdicts(pd.read_csv(out / "confirm_runs.csv"), tab, proto).to_csv(out / "heldout.csv", index=False)
-    (out / "inputs_digest.txt").write_text(protocol_digest(amendment=args.amendment) + "\n")
+    (out / "inputs_digest.txt").write_text(protocol_digest(amendment=args.amendment) + "\n" + feature_stamp() + "\n")
     print(f"stage {args.stage}: tables written to {out}")
     return 0
 

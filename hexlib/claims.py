@@ -32,6 +32,7 @@ from scipy import stats
 
 from ._validation import check_generator, check_int
 from .params import DATA_DIR
+from .sensing import feature_stamp
 from .statistics import t_interval
 
 __all__ = ["CLAIMS_FILE", "SEEDS", "SIZES", "W_GROUPS", "DIVERSITY_POOLS", "load_claims", "block_configs",
@@ -240,7 +241,7 @@ def run_simulator(seeds=None, configs=None, *, cache_dir=None, progress="auto") 
 
     configs = configs or simulator_configs()
     return run_sweep(fresh_simulator_cell, configs, list(seeds or SEEDS["simulator"]), cache_dir=cache_dir, n_jobs=1,
-                     progress=progress, version=CLAIMS_VERSION + "|" + simulator_digest(configs, seeds)[:16],
+                     progress=progress, version=f"{CLAIMS_VERSION}|{simulator_digest(configs, seeds)[:16]}|{feature_stamp()}",
                      cell_id="hexlib.claims:fresh_simulator_cell")
 
 
@@ -251,8 +252,11 @@ def load_simulator_table(directory: Path | str | None = None) -> pd.DataFrame:
     for p in (path, stamp):
         if not p.exists():
             raise FileNotFoundError(f"{p} is missing: run `python -m hexlib.claims simulate` (make claims)")
-    if stamp.read_text().strip() != simulator_digest():
-        raise StaleClaimsError(f"{path} was computed from another model or settings than the current one; "
+    from .sensing import stamp_is_current
+
+    ok, why = stamp_is_current(stamp.read_text(), simulator_digest())
+    if not ok:
+        raise StaleClaimsError(f"{path} was computed with another {why} than the current one; "
                                "recompute it with `python -m hexlib.claims simulate` (make claims)")
     return pd.read_csv(path)
 
@@ -619,7 +623,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     table = run_simulator(cache_dir=args.cache_dir)
     table.to_csv(out / "fig10_simulator.csv", index=False, float_format="%.10g")
-    (out / "fig10_simulator_digest.txt").write_text(simulator_digest() + "\n")
+    (out / "fig10_simulator_digest.txt").write_text(simulator_digest() + "\n" + feature_stamp() + "\n")
     print(f"wrote {out / 'fig10_simulator.csv'} ({len(table)} rows)")
     return 0
 

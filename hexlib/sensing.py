@@ -148,6 +148,23 @@ def check_chosen_feature(selected: FootPhaseFeature) -> None:
                            f"choice into {CHOSEN_FEATURE_FILE} and rebuild what depends on it (atlases, studies)")
 
 
+def feature_stamp() -> str:
+    """The line a stored table's stamp carries besides its digest: the sensing feature its runs sensed."""
+    return f"sensing_feature {chosen_feature().channel_name}"
+
+
+def stamp_is_current(stamp_text: str, digest: str) -> tuple[bool, str]:
+    """``(ok, why)`` for a stamp file's text: its first line must be ``digest`` and a later line
+    :func:`feature_stamp`; ``why`` says which input changed."""
+    lines = [ln.strip() for ln in stamp_text.strip().splitlines()]
+    if not lines or lines[0] != digest:
+        return False, "model, parameter files, settings or protocol"
+    if feature_stamp() not in lines[1:]:
+        had = next((ln.split(" ", 1)[1] for ln in lines[1:] if ln.startswith("sensing_feature ")), "an unrecorded feature")
+        return False, f"sensing feature (computed with {had}, the project now senses {chosen_feature().channel_name})"
+    return True, ""
+
+
 def chosen_feature_provenance() -> dict:
     """How the chosen feature was selected (criterion, score, notebook), as stored beside it."""
     return dict(_chosen_feature_table().get("provenance", {}))

@@ -337,12 +337,14 @@ def run_study(configs, seeds, *, n_jobs=1, cache_dir=None, progress="auto", base
 
 
 def study_version(configs) -> str:
-    """Sweep-cache version of a study: :data:`STUDY_VERSION` plus the content digest of every atlas
-    the configs read, so a rebuilt atlas never serves cells computed from the old one."""
+    """Sweep-cache version of a study: :data:`STUDY_VERSION`, the content digest of every atlas the
+    configs read and the sensing feature, so a rebuilt atlas or another feature never serves cells
+    computed before."""
     from .atlas import content_digest
 
     pools = sorted({c["pool"] for c in configs})
-    return STUDY_VERSION + "|" + ",".join(f"{p}={content_digest(load_atlas(p))[:16]}" for p in pools)
+    atlases = ",".join(f"{p}={content_digest(load_atlas(p))[:16]}" for p in pools)
+    return f"{STUDY_VERSION}|{atlases}|{PAPER_FEATURE}"
 
 
 def json_key(config: dict) -> str:

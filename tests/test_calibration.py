@@ -80,7 +80,10 @@ def test_stale_or_missing_tables_are_refused(tmp_path):
     (tmp_path / "inputs_digest.txt").write_text("0" * 64 + "\n")
     with pytest.raises(cal.StaleCalibrationError, match="make calibration"):
         cal.load_tables(tmp_path)
-    (tmp_path / "inputs_digest.txt").write_text(cal.protocol_digest() + "\n")
+    (tmp_path / "inputs_digest.txt").write_text(cal.protocol_digest() + "\n")  # the feature is not recorded
+    with pytest.raises(cal.StaleCalibrationError, match="sensing feature"):
+        cal.load_tables(tmp_path)
+    (tmp_path / "inputs_digest.txt").write_text(cal.protocol_digest() + "\nsensing_feature z_L3_340\n")
     with pytest.raises(FileNotFoundError, match=r"stage1_runs.csv is missing: run `python -m hexlib.calibration run screen`"):
         cal.load_tables(tmp_path)
 

@@ -146,5 +146,8 @@ def test_fresh_simulator_cell_is_seeded_and_the_committed_table_is_checked(tmp_p
     (tmp_path / "fig10_simulator_digest.txt").write_text("0" * 64 + "\n")
     with pytest.raises(C.StaleClaimsError, match="python -m hexlib.claims simulate"):
         C.load_simulator_table(tmp_path)
-    (tmp_path / "fig10_simulator_digest.txt").write_text(C.simulator_digest() + "\n")
+    (tmp_path / "fig10_simulator_digest.txt").write_text(C.simulator_digest() + "\nsensing_feature z_L1_90\n")
+    with pytest.raises(C.StaleClaimsError, match="computed with z_L1_90"):
+        C.load_simulator_table(tmp_path)
+    (tmp_path / "fig10_simulator_digest.txt").write_text(C.simulator_digest() + "\nsensing_feature z_L3_340\n")
     assert len(C.load_simulator_table(tmp_path)) == 2

@@ -84,3 +84,24 @@ def test_notebook_setup_writes_into_its_folders_and_reports(tmp_path, capsys):
     assert "2 outputs written" in capsys.readouterr().out
     assert 0 <= nb.elapsed_s() < 60 and nb.started_wall <= time.time()
     pd.reset_option("display.precision")
+
+
+def test_stored_tables_are_refused_for_another_sensing_feature():
+    from hexlib.sensing import feature_stamp, stamp_is_current
+
+    assert stamp_is_current(f"abc\n{feature_stamp()}\n", "abc") == (True, "")
+    ok, why = stamp_is_current("abc\n", "abc")  # a stamp from before the feature was recorded
+    assert not ok and "unrecorded feature" in why
+    ok, why = stamp_is_current("abc\nsensing_feature z_L1_90\n", "abc")
+    assert not ok and "z_L1_90" in why and "z_L3_340" in why
+    assert stamp_is_current(f"xyz\n{feature_stamp()}\n", "abc")[0] is False
+    # the committed tables carry the feature: they load
+    from hexlib import calibration, claims
+
+    claims.load_simulator_table()
+    calibration.load_tables(amendment=1, required={"chosen_point"})
+
+
+def test_study_cache_version_names_the_feature():
+    cfg = studies.study_config(algorithm="pso", pool="d0.0", n_robots=2, n_iter=2)
+    assert studies.study_version([cfg]).endswith("|" + chosen_feature().channel_name)

@@ -27,8 +27,8 @@ def fig10_figure(curves: pd.DataFrame, sim_curves: pd.DataFrame | None, sizes, s
                     k = int(s["seeds"].iloc[0])
                     ax.plot(s["iteration"], s["mean"], color=_COLOURS[alg], ls="--",
                             label=f"{alg.upper()} (simulator, {k} swarms)")
-        ax.axhline(PAPER_PSO_MM_S, color="tab:blue", lw=0.8, ls=":", label="paper: PSO 3.55")
-        ax.axhline(PAPER_CPSO_MM_S, color="tab:orange", lw=0.8, ls=":", label="paper: CPSO 3.7")
+        ax.axhline(PAPER_PSO_MM_S, color="tab:blue", lw=0.8, ls=":", label=f"paper: PSO {PAPER_PSO_MM_S:g}")
+        ax.axhline(PAPER_CPSO_MM_S, color="tab:orange", lw=0.8, ls=":", label=f"paper: CPSO {PAPER_CPSO_MM_S:g}")
         ax.set_title(f"{n} robots")
         ax.set_xlabel("iteration (one trial per robot)")
         ax.grid(alpha=0.3)

@@ -7,8 +7,16 @@
 * :func:`plot_clusters` - CPSO clustering: normalised speed vs normalised feature,
   coloured by group.
 
-Every function takes an optional ``ax``, returns the Axes and labels axes with units.
-matplotlib is imported lazily.
+plus the model notebook's plots (modes, free-leg response, foot motion, sweeps, time steps),
+landscapes, phase plots, feature scans, study bands and paired differences, and the multi-panel
+figures of single notebooks (:func:`plot_run_trajectories`, :func:`plot_sa_vs_pso`,
+:func:`plot_atlas_fidelity`, :func:`plot_sensitivity_maps`).
+
+Where a figure lives: a plot that is drawn in more than one place, or that takes more than a handful
+of lines, is a function here; a notebook cell keeps only the call, its save and the one-off touches
+(titles, reference lines of that notebook). Single-axes functions take an optional ``ax`` and return
+the Axes; multi-panel ones return the Figure. Axes are labelled with units; matplotlib is imported
+lazily.
 """
 
 from __future__ import annotations
@@ -492,6 +500,10 @@ def plot_paired_differences(paired, ax=None, label_col="b", names=None, xlabel="
 
 
 # ---------------------------------------------------------------------------- figures of single notebooks
+__all__ += ["plot_bands", "plot_paired_differences", "plot_atlas_fidelity", "plot_sensitivity_maps", "plot_run_trajectories",
+            "plot_sa_vs_pso"]
+
+
 def plot_atlas_fidelity(fid, ax=None):
     """Atlas (bilinear) vs simulated speed at off-grid trials, a :func:`hexlib.atlas.fidelity_check` table."""
     import matplotlib.pyplot as plt

@@ -138,7 +138,7 @@ class SpeedDetails:
     measures: tuple = fast.MEASURES
     legs: tuple = LEG_NAMES
 
-    def feature(self, measure: str = "z", leg: int = 0, phase_deg: float = 90.0, stat: str = "mean") -> np.ndarray:
+    def feature(self, measure: str, leg: int, phase_deg: float, stat: str = "mean") -> np.ndarray:
         """One sensing feature per robot: ``stat`` of ``measure`` of ``leg`` at the nearest phase bin."""
         if measure not in self.measures:
             raise ValueError(f"measure={measure!r}: valid values are {self.measures}")
