@@ -6,7 +6,8 @@ least noisy):
 * ``us_per_robot_step``: fast-path cost per robot-step on ONE thread (16 sampled robots, paper
   settings, random f and D in the optimiser box);
 * ``trial_ms``: one trial of one robot at the default settings (the nominal robot at 500 Hz, D 0.5,
-  and the mean over the 16 sampled robots), one thread;
+  and the mean over the 16 sampled robots), one thread; best of 9, with the slowest as ``trial_ms_max``
+  (this shared machine's speed drifts by up to ~2x from one minute to the next);
 * ``batch200_s``: one 200-robot ``walking_speed`` batch on all threads;
 * ``cpso200x50_s``: a 200-robot, 50-iteration CPSO run (Table I) with the simulator in the loop;
 * ``speedup_vs_reference``: the solve_ivp reference's time for one robot's trial over the fast
@@ -31,7 +32,7 @@ import hexlib
 from hexlib.model.reference import reference_walking_speed
 from hexlib.model.sim import SimSettings, step_counts
 
-TARGETS = {"trial_ms": "<= 8", "batch200_s": "<= 1.0", "cpso200x50_s": "<= 60", "speedup_vs_reference": ">= 100",
+TARGETS = {"trial_ms": "<= 8", "trial_ms_max": "", "batch200_s": "<= 1.0", "cpso200x50_s": "<= 60", "speedup_vs_reference": ">= 100",
            "us_per_robot_step": "", "peak_rss_mb": ""}
 
 
@@ -39,13 +40,17 @@ def steps_of(robots, f, d, s):
     return int(step_counts(robots, f, d, settings=s).sum())
 
 
-def best_of(fn, repeats):
-    best = np.inf
+def timings(fn, repeats):
+    out = []
     for _ in range(repeats):
         t = time.perf_counter()
         fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+        out.append(time.perf_counter() - t)
+    return np.array(out)
+
+
+def best_of(fn, repeats):
+    return float(timings(fn, repeats).min())
 
 
 def main():
@@ -71,11 +76,15 @@ def main():
     t1 = best_of(lambda: hexlib.walking_speed(swarm[sub], f[sub], d[sub]), args.repeats)
     figures["us_per_robot_step"] = t1 / n_sub * 1e6
     nominal = hexlib.nominal_robot()
-    t_nom = best_of(lambda: hexlib.walking_speed([nominal], 500.0, 0.5), args.repeats)
+    # this shared VM's speed drifts by up to ~2x between minutes: the spread of 9 repeats is reported beside the best
+    t_all = timings(lambda: hexlib.walking_speed([nominal], 500.0, 0.5), max(args.repeats, 9))
+    t_nom = float(t_all.min())
     figures["trial_ms"] = t_nom * 1e3
+    figures["trial_ms_max"] = float(t_all.max()) * 1e3
     print(f"1 thread: {n_sub} robot-steps of 16 robots in {t1:.3f} s -> {figures['us_per_robot_step']:.3f} us per "
           f"robot-step, {t1 / 16 * 1e3:.1f} ms per trial on average; nominal robot 500 Hz D 0.5: "
-          f"{figures['trial_ms']:.1f} ms per trial (target {TARGETS['trial_ms']})")
+          f"{figures['trial_ms']:.1f} ms per trial (target {TARGETS['trial_ms']}; slowest of {t_all.size} repeats "
+          f"{figures['trial_ms_max']:.1f} ms)")
 
     numba.set_num_threads(n_threads)
     n_all = steps_of(swarm, f, d, s)
