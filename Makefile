@@ -115,12 +115,12 @@ $(foreach nb,$(EXECUTED),$(if $(_prev),$(eval $(nb): $(_prev)))$(eval _prev := $
 ATLAS_STAMP := build/.atlas.stamp
 $(ATLAS_STAMP): $(SRC_FILES) | $(STAMP)
 	@mkdir -p $(@D)
-	$(BIN)/python -m hexlib.atlas build --if-stale
+	$(BIN)/python -m hexlib.atlas_build build --if-stale
 	touch $@
 $(EXECUTED): $(ATLAS_STAMP)
 
-atlas: $(STAMP) ## Build missing or stale landscape atlases data/atlas/*.npz (python -m hexlib.atlas build --if-stale)
-	$(BIN)/python -m hexlib.atlas build --if-stale
+atlas: $(STAMP) ## Build missing or stale landscape atlases data/atlas/*.npz (python -m hexlib.atlas_build build --if-stale)
+	$(BIN)/python -m hexlib.atlas_build build --if-stale
 	@mkdir -p build && touch $(ATLAS_STAMP)
 
 build/html/%.html: build/notebooks/%.ipynb | $(STAMP)

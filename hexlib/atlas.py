@@ -17,8 +17,8 @@ What this changes, stated plainly:
 * swarms of a study are drawn from a finite pool, so swarms of different seeds share robots.
 
 Every node is an ordinary simulation: ``tests/test_atlas.py`` re-simulates random nodes and asserts
-they match the stored values bit for bit, and ``python -m hexlib.atlas build`` regenerates the files
-(resumable, through :func:`hexlib.sweep.run_sweep`).
+they match the stored values bit for bit, and ``python -m hexlib.atlas_build build`` regenerates the
+files (resumable, through :func:`hexlib.sweep.run_sweep`; :mod:`hexlib.atlas_build`).
 
 Pools (:data:`POOLS`): robots are ``sample_swarm(n, default_rng(seed), diversity)``, so robot ``k``
 of a pool is fully defined by (seed, diversity, k).  A robot whose integration diverges at any node
@@ -27,11 +27,9 @@ is kept in the file but flagged ``valid = False`` and never drawn into a swarm.
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 import os
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,7 +42,7 @@ from .sensing import FootPhaseFeature, chosen_feature
 
 __all__ = [
     "ATLAS_FREQS_HZ", "ATLAS_DUTIES", "POOLS", "CHANNELS", "Atlas", "AtlasObjective",
-    "load_atlas", "build_atlas", "save_atlas", "synthetic_atlas", "hidden_parameters", "atlas_path",
+    "load_atlas", "save_atlas", "synthetic_atlas", "hidden_parameters", "atlas_path", "pool_robots",
     "AtlasError", "StaleAtlasError", "pool_digest", "check_atlas", "fidelity_check",
 ]
 
@@ -136,7 +134,7 @@ def hidden_parameters(robots) -> tuple[np.ndarray, tuple]:
     return np.asarray([list(d.values()) for d in rows], dtype=float), names
 
 
-# ---------------------------------------------------------------------------- building
+# ---------------------------------------------------------------------------- pools and provenance
 def pool_robots(pool: str):
     """The robots of ``pool`` (a key of :data:`POOLS`), regenerated from its seed."""
     from .swarm import sample_swarm
@@ -147,43 +145,12 @@ def pool_robots(pool: str):
     return sample_swarm(n, np.random.default_rng(seed), diversity=diversity, variant=POOL_VARIANTS.get(pool))
 
 
-def _simulate_nodes(robots, freqs, duties):
-    """Speed (n_nodes,) and channels (n_nodes, C) of robots[i] at (freqs[i], duties[i]); NaN if diverged."""
-    from .model.sim import SimulationDiverged, walking_speed
-
-    try:
-        det = walking_speed(robots, freqs, duties, return_details=True)
-    except SimulationDiverged:
-        if len(robots) == 1:
-            return np.array([np.nan]), np.full((1, len(CHANNELS)), np.nan)
-        h = len(robots) // 2
-        s1, c1 = _simulate_nodes(robots[:h], freqs[:h], duties[:h])
-        s2, c2 = _simulate_nodes(robots[h:], freqs[h:], duties[h:])
-        return np.concatenate([s1, s2]), np.concatenate([c1, c2])
-    return det.speed_mm_s, np.column_stack([c(det) for c in CHANNELS])
-
-
-def _atlas_cell(config, rng):
-    """Sweep cell: robots ``start:stop`` of a pool on the whole grid (``rng`` unused: deterministic)."""
-    import pandas as pd
-
-    robots = pool_robots(config["pool"])[config["start"]:config["stop"]]
-    nf, nd = ATLAS_FREQS_HZ.size, ATLAS_DUTIES.size
-    ri, fi, di = np.meshgrid(np.arange(len(robots)), np.arange(nf), np.arange(nd), indexing="ij")
-    ri, fi, di = ri.ravel(), fi.ravel(), di.ravel()
-    speed, chan = _simulate_nodes([robots[i] for i in ri], ATLAS_FREQS_HZ[fi], ATLAS_DUTIES[di])
-    out = pd.DataFrame({"robot": ri + config["start"], "fi": fi, "di": di, "speed_mm_s": speed})
-    for j, name in enumerate(CHANNEL_NAMES):
-        out[name] = chan[:, j]
-    return out
-
-
 def atlas_path(pool: str, directory=None) -> Path:
     return Path(directory or ATLAS_DIR) / f"{pool}.npz"
 
 
 def _rebuild_hint(pool: str) -> str:
-    return f"rebuild it with `python -m hexlib.atlas build --pool {pool}` (or `make atlas`)"
+    return f"rebuild it with `python -m hexlib.atlas_build build --pool {pool}` (or `make atlas`)"
 
 
 def pool_inputs(pool: str) -> dict:
@@ -212,49 +179,6 @@ def pool_digest(pool: str) -> str:
         raise ValueError(f"pool={pool!r}: valid pools are {sorted(POOLS)}")
     blob = json.dumps(pool_inputs(pool), sort_keys=True).encode()
     return hashlib.sha256(blob).hexdigest()
-
-
-def build_atlas(pool: str, *, directory=None, cache_dir=None, robots_per_cell: int = 4, n_jobs: int = 1,
-                backend=None, progress: bool = True, stop: int | None = None) -> Path:
-    """Simulate ``pool`` on the grid and write ``<directory>/<pool>.npz``; resumable via ``cache_dir``.
-
-    Cells of ``robots_per_cell`` robots go through :func:`hexlib.sweep.run_sweep` (``n_jobs``,
-    ``backend`` as there, e.g. ``backend="dask"`` on a cluster). ``stop`` limits the build to the
-    first robots (for tests). Returns the path written.
-    """
-    from .sweep import run_sweep
-
-    if pool not in POOLS:
-        raise ValueError(f"pool={pool!r}: valid pools are {sorted(POOLS)}")
-    diversity, n, seed = POOLS[pool]
-    n = n if stop is None else min(n, check_int(stop, "stop", low=1))
-    k = check_int(robots_per_cell, "robots_per_cell", low=1)
-    configs = [{"pool": pool, "start": a, "stop": min(a + k, n)} for a in range(0, n, k)]
-    cache_dir = cache_dir or (Path(directory or ATLAS_DIR) / "cache" / pool)
-    t0 = time.perf_counter()
-    table = run_sweep(_atlas_cell, configs, [0], cache_dir=cache_dir, n_jobs=n_jobs, backend=backend,
-                      progress=progress, version=f"{ATLAS_VERSION}|{pool_digest(pool)}",
-                      cell_id="hexlib.atlas:_atlas_cell")
-    nf, nd = ATLAS_FREQS_HZ.size, ATLAS_DUTIES.size
-    speed = np.full((n, nf, nd), np.nan)
-    chan = np.full((n, nf, nd, len(CHANNELS)), np.nan)
-    r, fi, di = table["robot"].to_numpy(), table["fi"].to_numpy(), table["di"].to_numpy()
-    speed[r, fi, di] = table["speed_mm_s"].to_numpy()
-    chan[r, fi, di, :] = table[list(CHANNEL_NAMES)].to_numpy()
-    valid = np.all(np.isfinite(speed), axis=(1, 2)) & np.all(np.isfinite(chan), axis=(1, 2, 3))
-    hidden, hidden_names = hidden_parameters(pool_robots(pool)[:n])
-    meta = {
-        "pool": pool, "diversity": diversity, "seed": seed, "n_robots": n, "version": ATLAS_VERSION,
-        "channels": list(CHANNEL_NAMES), "hidden_names": list(hidden_names),
-        "n_invalid": int((~valid).sum()), "build_seconds_this_call": round(time.perf_counter() - t0, 1),
-        "settings": "hexlib.model.sim.SimSettings() defaults (paper timeline)",
-        "inputs_digest": pool_digest(pool) if n == POOLS[pool][1] else f"partial build ({n} robots)",
-    }
-    atlas = Atlas(pool=pool, diversity=diversity, frequency_hz=ATLAS_FREQS_HZ.copy(),
-                  duty_cycle=ATLAS_DUTIES.copy(), speed_mm_s=speed, channels=chan,
-                  channel_names=CHANNEL_NAMES, valid=valid, hidden=hidden, hidden_names=hidden_names,
-                  meta=meta)
-    return save_atlas(atlas, atlas_path(pool, directory))
 
 
 def save_atlas(atlas: Atlas, path) -> Path:
@@ -442,7 +366,7 @@ def check_atlas(atlas: Atlas, path=None) -> None:
 
 
 def load_atlas(pool: str = "d1.0", directory=None, *, check: bool = True) -> Atlas:
-    """Load ``data/atlas/<pool>.npz`` (built by ``python -m hexlib.atlas build --pool <pool>``).
+    """Load ``data/atlas/<pool>.npz`` (built by ``python -m hexlib.atlas_build build --pool <pool>``).
 
     The file's pool name and array shapes are checked against its metadata and, for the registered
     pools, its inputs digest against the current model (``check=False`` skips only the latter, for
@@ -450,7 +374,7 @@ def load_atlas(pool: str = "d1.0", directory=None, *, check: bool = True) -> Atl
     """
     path = atlas_path(pool, directory)
     if not path.exists():
-        raise FileNotFoundError(f"{path} is missing: build it with `python -m hexlib.atlas build --pool {pool}`")
+        raise FileNotFoundError(f"{path} is missing: build it with `python -m hexlib.atlas_build build --pool {pool}`")
     st = path.stat()
     key = (str(path), st.st_mtime_ns, st.st_size)
     if key not in _CACHE:
@@ -614,71 +538,3 @@ def fidelity_check(atlas: Atlas, n_points: int, rng: np.random.Generator):
     v_atl = AtlasObjective(atlas, ridx).true_speed(f, d)
     return pd.DataFrame({"robot": ridx, "frequency_hz": f, "duty_cycle": d,
                          "simulated_mm_s": v_sim, "atlas_mm_s": v_atl, "error_mm_s": v_atl - v_sim})
-
-
-def atlas_status(pool: str, directory=None) -> str:
-    """``"ok"``, ``"missing"``, ``"stale"`` or ``"unreadable"`` for the atlas file of ``pool``."""
-    try:
-        load_atlas(pool, directory)
-    except FileNotFoundError:
-        return "missing"
-    except StaleAtlasError:
-        return "stale"
-    except AtlasError:
-        return "unreadable"
-    return "ok"
-
-
-# ---------------------------------------------------------------------------- CLI
-def main(argv=None):
-    p = argparse.ArgumentParser(prog="python -m hexlib.atlas", description=__doc__.split("\n")[0])
-    sub = p.add_subparsers(dest="cmd", required=True)
-    b = sub.add_parser("build", help="simulate a pool on the grid (resumable)")
-    b.add_argument("--pool", action="append", choices=sorted(POOLS), help="pool(s); default: all")
-    b.add_argument("--robots-per-cell", type=int, default=4)
-    b.add_argument("--n-jobs", type=int, default=1, help="joblib workers (each uses numba threads)")
-    b.add_argument("--backend", default=None, help="joblib backend, e.g. 'loky' (default: serial cells)")
-    b.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786): run on that cluster")
-    b.add_argument("--if-stale", action="store_true",
-                   help="only pools whose file is missing, unreadable or built from other inputs")
-    sub.add_parser("info", help="describe the stored atlases")
-    c = sub.add_parser("check", help="exit 1 if any atlas is missing or stale")
-    c.add_argument("--pool", action="append", choices=sorted(POOLS), help="pool(s); default: all")
-    args = p.parse_args(argv)
-    if args.cmd == "check":
-        bad = [pool for pool in (args.pool or list(POOLS)) if atlas_status(pool) != "ok"]
-        for pool in args.pool or list(POOLS):
-            print(f"{pool}: {atlas_status(pool)}")
-        return 1 if bad else 0
-    if args.cmd == "build":
-        if args.if_stale:
-            args.pool = [pool for pool in (args.pool or list(POOLS)) if atlas_status(pool) != "ok"]
-            if not args.pool:
-                print("atlases up to date")
-                return 0
-        client = None
-        if args.scheduler:
-            from distributed import Client
-
-            client = Client(args.scheduler)  # becomes the default client of joblib's Dask backend
-            args.backend = "dask"
-        for pool in args.pool or list(POOLS):
-            path = build_atlas(pool, robots_per_cell=args.robots_per_cell, n_jobs=args.n_jobs,
-                               backend=args.backend)
-            print(f"wrote {path}")
-        if client is not None:
-            client.close()
-    else:
-        for pool in POOLS:
-            try:
-                a = load_atlas(pool)
-            except FileNotFoundError as e:
-                print(e)
-                continue
-            print(f"{pool}: {a.n_robots} robots ({a.valid.sum()} valid), diversity {a.diversity}, "
-                  f"grid {a.frequency_hz.size} x {a.duty_cycle.size}, digest {atlas_digest(a)}")
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import hexlib.atlas as A
+import hexlib.atlas_build as AB
 from hexlib.atlas import (
     ATLAS_DUTIES,
     ATLAS_FREQS_HZ,
@@ -74,7 +75,7 @@ def test_out_of_range_and_bad_input_are_named(syn):
         AtlasObjective(syn, [0], feature="nope")
     with pytest.raises(ValueError, match="pool="):
         A.pool_robots("nope")
-    with pytest.raises(FileNotFoundError, match="python -m hexlib.atlas build"):
+    with pytest.raises(FileNotFoundError, match="python -m hexlib.atlas_build build"):
         load_atlas("d9.9")
 
 
@@ -112,7 +113,7 @@ def test_build_small_grid_matches_walking_speed(tmp_path, monkeypatch):
     monkeypatch.setattr(A, "ATLAS_FREQS_HZ", np.array([50.0, 400.0, 1000.0]))
     monkeypatch.setattr(A, "ATLAS_DUTIES", np.array([0.1, 0.9]))
     monkeypatch.setitem(A.POOLS, "tiny", (1.0, 2, 123))
-    path = A.build_atlas("tiny", directory=tmp_path, stop=2, robots_per_cell=1, progress=False)
+    path = AB.build_atlas("tiny", directory=tmp_path, stop=2, robots_per_cell=1, progress=False)
     a = load_atlas("tiny", tmp_path)
     robots = A.pool_robots("tiny")
     det = walking_speed([robots[1]] * 2, [400.0, 1000.0], [0.1, 0.9], return_details=True)

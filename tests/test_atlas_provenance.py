@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 import hexlib.atlas as A
+import hexlib.atlas_build as AB
 import hexlib.model
 import hexlib.params as params
 from hexlib.atlas import AtlasError, StaleAtlasError, load_atlas, save_atlas, synthetic_atlas
 
-REBUILD = r"python -m hexlib\.atlas build --pool"
+REBUILD = r"python -m hexlib\.atlas_build build --pool"
 
 
 @pytest.fixture
@@ -39,7 +40,7 @@ def test_committed_atlases_carry_the_current_digest():
     for pool in A.POOLS:
         a = load_atlas(pool)
         assert a.meta["inputs_digest"] == A.pool_digest(pool)
-        assert A.atlas_status(pool) == "ok"
+        assert AB.atlas_status(pool) == "ok"
 
 
 def test_model_version_change_makes_atlas_stale(atlas_dir, monkeypatch):
@@ -48,7 +49,7 @@ def test_model_version_change_makes_atlas_stale(atlas_dir, monkeypatch):
     monkeypatch.setattr(hexlib.model, "MODEL_VERSION", "model-vX")
     with pytest.raises(StaleAtlasError, match=r"tiny\.npz is stale.*" + REBUILD + " tiny"):
         load_atlas("tiny")
-    assert A.atlas_status("tiny") == "stale"
+    assert AB.atlas_status("tiny") == "stale"
     assert load_atlas("tiny", check=False).n_robots == 1  # still inspectable on request
 
 
@@ -132,6 +133,6 @@ def test_sweep_cache_dies_with_the_atlas(atlas_dir, monkeypatch, tmp_path):
 
 def test_cli_check_and_if_stale(atlas_dir, monkeypatch, capsys):
     _tiny_registered(atlas_dir, monkeypatch)
-    assert A.main(["check", "--pool", "d1.0"]) in (0, 1)  # parses; real pools live elsewhere here
+    assert AB.main(["check", "--pool", "d1.0"]) in (0, 1)  # parses; real pools live elsewhere here
     monkeypatch.setattr(hexlib.model, "MODEL_VERSION", "model-vX")
-    assert A.atlas_status("tiny") == "stale"
+    assert AB.atlas_status("tiny") == "stale"
