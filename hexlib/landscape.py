@@ -25,7 +25,7 @@ __all__ = ["SLOW_MM_S", "FAST_MM_S", "classify_speed", "speed_landscape", "best_
 SLOW_MM_S, FAST_MM_S = paper.value("speed_classes.slow_mm_s"), paper.value("speed_classes.fast_mm_s")
 
 #: per-trial quantities of :class:`hexlib.model.SpeedDetails` a landscape can carry besides the speed
-DETAIL_COLUMNS = ("contact_fraction", "lateral_speed_mm_s", "mean_height_m", "dt_s")
+DETAIL_COLUMNS = ("contact_fraction", "lateral_speed_mm_s", "mean_height_m", "dt_s", "n_cycles")
 
 
 def classify_speed(speed_mm_s, slow: float = SLOW_MM_S, fast: float = FAST_MM_S) -> np.ndarray:

@@ -43,3 +43,20 @@ def test_zero_tolerance_never_stops_early_on_a_walking_robot():
 def test_bad_adaptive_settings_are_named(kw, msg):
     with pytest.raises(ValueError, match=msg):
         SimSettings(**kw)
+
+
+def test_window_comparison_table_and_its_zero_tolerance_limit():
+    from hexlib.book.model_analysis import window_comparison
+
+    r = hexlib.nominal_robot()
+    exact = SimSettings(transient_s=0.05, window_s=0.1, window_mode="adaptive", speed_se_mm_s=0.0, speed_se_rel=0.0)
+    import hexlib.landscape as L
+
+    win, secs = window_comparison([r], [300.0, 800.0], [0.5], adaptive=exact)
+    assert list(win.columns[-6:]) == ["full_mm_s", "adaptive_mm_s", "difference_mm_s", "relative_difference",
+                                      "full_cycles", "adaptive_cycles"]
+    full = L.speed_landscape([r], [300.0, 800.0], [0.5])["speed_mm_s"].to_numpy()
+    np.testing.assert_array_equal(win["full_mm_s"].to_numpy(), full)  # the full column is the default window
+    assert set(secs) == {"full_s", "adaptive_s"}
+    with pytest.raises(ValueError, match="expected 'adaptive'"):
+        window_comparison([r], [300.0], [0.5], adaptive=SimSettings())

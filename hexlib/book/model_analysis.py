@@ -34,8 +34,19 @@ from ..model.assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, leg_geometry, leg_modes
 from ..model.sim import DUTY_MAX, DUTY_MIN, SimSettings, Trajectory, walking_speed
 from ..params import LEG_NAMES, N_LEGS, TRIPOD, Robot
 
-__all__ = ["leg_mode_table", "mode_shapes", "free_leg_response", "resonance_peaks", "foot_excursion", "dominant_frequency",
-           "speed_sweep", "time_step_study", "time_step_summary", "best_gait"]
+__all__ = [
+    "window_comparison",
+    "leg_mode_table",
+    "mode_shapes",
+    "free_leg_response",
+    "resonance_peaks",
+    "foot_excursion",
+    "dominant_frequency",
+    "speed_sweep",
+    "time_step_study",
+    "time_step_summary",
+    "best_gait",
+]
 
 
 # ----------------------------------------------------------------------------- validation helpers
@@ -379,3 +390,33 @@ def best_gait(sweep: pd.DataFrame, column: str = "speed_mm_s") -> pd.DataFrame:
     """The row of the largest ``column`` for every robot of a :func:`speed_sweep` table
     (:func:`hexlib.landscape.best_per_robot` by ``robot_index``; ties go to the first row)."""
     return best_per_robot(sweep, column=column, robot="robot_index")
+
+
+# ----------------------------------------------------------------------------- measurement window
+def window_comparison(robots, frequency_hz, duty_cycle, *, adaptive: SimSettings | None = None):
+    """Full vs adaptive measurement window on every robot's (frequency x duty cycle) grid.
+
+    Returns ``(table, seconds)``: per trial robot, label, frequency_hz, duty_cycle, the two speeds,
+    ``difference_mm_s`` (adaptive - full), ``relative_difference`` (to max(|full|, 0.05 mm/s)) and the
+    measured cycles of each; ``seconds`` holds the wall time of each grid (machine facts: not for CSVs).
+    ``adaptive`` defaults to ``SimSettings(window_mode="adaptive")`` with the library's tolerances.
+    """
+    import time
+
+    adaptive = adaptive or SimSettings(window_mode="adaptive")
+    if adaptive.window_mode != "adaptive":
+        raise ValueError(f"adaptive.window_mode={adaptive.window_mode!r}: expected 'adaptive'")
+    t0 = time.perf_counter()
+    full = speed_landscape(robots, frequency_hz, duty_cycle, details=("n_cycles",))
+    t_full = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    short = speed_landscape(robots, frequency_hz, duty_cycle, details=("n_cycles",), settings=adaptive)
+    t_short = time.perf_counter() - t0
+    out = full[["robot", "label", "frequency_hz", "duty_cycle"]].copy()
+    out["full_mm_s"] = full["speed_mm_s"].to_numpy()
+    out["adaptive_mm_s"] = short["speed_mm_s"].to_numpy()
+    out["difference_mm_s"] = out["adaptive_mm_s"] - out["full_mm_s"]
+    out["relative_difference"] = out["difference_mm_s"] / np.maximum(out["full_mm_s"].abs(), 0.05)
+    out["full_cycles"] = full["n_cycles"].to_numpy()
+    out["adaptive_cycles"] = short["n_cycles"].to_numpy()
+    return out, {"full_s": t_full, "adaptive_s": t_short}

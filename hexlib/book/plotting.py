@@ -501,7 +501,7 @@ def plot_paired_differences(paired, ax=None, label_col="b", names=None, xlabel="
 
 # ---------------------------------------------------------------------------- figures of single notebooks
 __all__ += ["plot_bands", "plot_paired_differences", "plot_atlas_fidelity", "plot_sensitivity_maps", "plot_run_trajectories",
-            "plot_sa_vs_pso"]
+            "plot_sa_vs_pso", "plot_window_comparison"]
 
 
 def plot_atlas_fidelity(fid, ax=None):
@@ -611,5 +611,29 @@ def plot_sa_vs_pso(sa, pso, land, robot, start, pso_mean, grid_best, grid_label)
     ax1.set_ylabel("Duty cycle (-)")
     ax1.set_title(f"(b) the robot's speed on the {grid_label} grid, and both paths")
     ax1.legend(fontsize="x-small", loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def plot_window_comparison(win):
+    """Adaptive vs full measurement window: (a) the two speeds of every trial, (b) their differences.
+    ``win``: a :func:`hexlib.book.model_analysis.window_comparison` table. Returns the figure."""
+    import matplotlib.pyplot as plt
+
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.6))
+    lim = [min(0.0, win["full_mm_s"].min()), 1.05 * max(win["full_mm_s"].max(), win["adaptive_mm_s"].max())]
+    ax0.plot(lim, lim, "--", color="0.5", lw=0.8, label="equal")
+    ax0.scatter(win["full_mm_s"], win["adaptive_mm_s"], s=12, c=win["robot"], cmap="tab10", vmin=0, vmax=9)
+    ax0.set_xlabel("full window (0.5 s) speed (mm/s)")
+    ax0.set_ylabel("adaptive window speed (mm/s)")
+    ax0.set_title("(a) every trial of the grids, coloured by robot", fontsize="medium")
+    ax0.legend(fontsize="small", loc="upper left")
+    d = win["difference_mm_s"].to_numpy()
+    ax1.hist(d, bins=40, color="0.4", edgecolor="w")
+    ax1.axvspan(-0.05, 0.05, color="C2", alpha=0.15, label="within 0.05 mm/s")
+    ax1.set_xlabel("adaptive - full (mm/s)")
+    ax1.set_ylabel("trials")
+    ax1.set_title("(b) differences", fontsize="medium")
+    ax1.legend(fontsize="small")
     fig.tight_layout()
     return fig
