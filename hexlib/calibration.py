@@ -23,7 +23,7 @@ from .landscape import FAST_MM_S, SLOW_MM_S
 from .optimize import ParticleSwarm
 from .optimize.space import SearchSpace, initial_positions
 from .params import DATA_DIR, knob_setting
-from .sensing import feature_stamp
+from .sensing import chosen_feature, feature_stamp
 from .statistics import t_interval
 from .swarm import sample_swarm
 
@@ -232,13 +232,6 @@ def run_screen(configs, protocol: dict | None = None, *, cache_dir=None, progres
 HELD_OUT_ALGORITHMS = ("pso", "cpso", "sa", "individual", "population")
 
 
-def committed_feature():
-    """The project's sensing feature (:func:`hexlib.sensing.chosen_feature`)."""
-    from .sensing import chosen_feature
-
-    return chosen_feature()
-
-
 def heldout_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     """One run of ``config["algorithm"]`` (Table I / paper defaults) on a calibration swarm.
 
@@ -265,7 +258,7 @@ def heldout_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     init = initial_positions(SearchSpace(), len(robots), init_rng)
     opt = {"pso": ParticleSwarm, "cpso": ClusteredParticleSwarm, "sa": SimulatedAnnealing,
            "individual": IndividualAlgorithm, "population": PopulationAlgorithm}[alg]()
-    obj = RobotSwarmObjective(robots, feature=committed_feature() if alg == "cpso" else None)
+    obj = RobotSwarmObjective(robots, feature=chosen_feature() if alg == "cpso" else None)
     res = opt.run(obj, int(config["n_iterations"]), rng=run_rng, init=init, progress=False)
     h = res.history
     cur = "current_speed_mm_s" if alg == "sa" else "speed_mm_s"

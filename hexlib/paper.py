@@ -6,27 +6,16 @@ in ``data/claims.toml`` (:mod:`hexlib.claims`).
 
 from __future__ import annotations
 
-import tomllib
-from functools import lru_cache
-
-from .params import PACKAGE_DATA
+from .params import PACKAGE_DATA, load_package_toml
 
 __all__ = ["PAPER_VALUES_FILE", "value", "values"]
 
 PAPER_VALUES_FILE = PACKAGE_DATA / "paper_values.toml"
 
 
-@lru_cache(maxsize=1)
 def values() -> dict:
     """The whole table, ``{section: {key: number}}``."""
-    try:
-        with PAPER_VALUES_FILE.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{PAPER_VALUES_FILE} is missing: restore it with "
-                                "`git checkout -- hexlib/data/paper_values.toml`") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"{PAPER_VALUES_FILE}: TOML syntax error ({e})") from None
+    return load_package_toml(PAPER_VALUES_FILE)
 
 
 def value(key: str) -> float:

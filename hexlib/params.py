@@ -236,15 +236,19 @@ class Robot:
 
 
 @cache
-def _load(path: Path) -> dict:
+def load_package_toml(path: Path) -> dict:
+    """A data file of the package (``hexlib/data/*.toml``), read once per session; a missing file or a
+    syntax error names the file and how to restore it."""
     try:
         with path.open("rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
         raise FileNotFoundError(f"parameter file {path} not found: it ships with the repository; restore it "
-                                f"with `git checkout -- {Path(path).parent.name}/{Path(path).name}`") from None
+                                f"with `git checkout -- hexlib/data/{Path(path).name}`") from None
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"parameter file {path} is not valid TOML: {e}") from None
+
+
 
 
 def _section(d: dict, name: str, path: Path) -> dict:
@@ -266,7 +270,7 @@ def _values(section: dict, name: str = "?", path: Path | str = "?") -> dict:
 def provenance(path: Path = NOMINAL_FILE) -> list[dict]:
     """Every nominal number with its unit-bearing key and source tag, as a list of records."""
     rows = []
-    for sec, entries in _load(path).items():
+    for sec, entries in load_package_toml(path).items():
         for key, ent in entries.items():
             rows.append({"section": sec, "key": key, "value": ent["value"], "source": ent["source"]})
     return rows
@@ -275,7 +279,7 @@ def provenance(path: Path = NOMINAL_FILE) -> list[dict]:
 def nominal_robot() -> Robot:
     """The nominal robot of ``hexlib/data/nominal_robot.toml`` (identical legs, nominal terrain)."""
     path = NOMINAL_FILE
-    d = _load(path)
+    d = load_package_toml(path)
     sec = {name: _values(_section(d, name, path), name, path)
            for name in ("piezo", "leg", "body", "terrain", "drive", "constants")}
     leg, ter = dict(sec["leg"]), dict(sec["terrain"])
@@ -296,12 +300,12 @@ def nominal_robot() -> Robot:
 
 def variance_spec() -> dict:
     """The sampling distributions of ``hexlib/data/swarm_variance.toml``."""
-    return _load(VARIANCE_FILE)
+    return load_package_toml(VARIANCE_FILE)
 
 
 def model_variants() -> dict:
     """The named knob settings of ``hexlib/data/model_variants.toml`` (name -> values and source)."""
-    d = _load(VARIANTS_FILE)
+    d = load_package_toml(VARIANTS_FILE)
     return dict(d.get("variants", {}))
 
 

@@ -11,9 +11,7 @@ selection is the shipped one.
 from __future__ import annotations
 
 import json
-import tomllib
 from dataclasses import asdict, dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +19,7 @@ import pandas as pd
 
 from ._validation import check_generator
 from .model.fast import MEASURES
-from .params import LEG_NAMES, PACKAGE_DATA
+from .params import LEG_NAMES, PACKAGE_DATA, load_package_toml
 
 #: the project's sensing feature (one source of truth for notebooks, studies, claims and the bench)
 CHOSEN_FEATURE_FILE = PACKAGE_DATA / "sensing_feature.toml"
@@ -116,21 +114,9 @@ def feature_table(details) -> dict[str, np.ndarray]:
     return out
 
 
-@lru_cache(maxsize=1)
-def _chosen_feature_table() -> dict:
-    try:
-        with CHOSEN_FEATURE_FILE.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{CHOSEN_FEATURE_FILE} is missing: restore it with "
-                                "`git checkout -- hexlib/data/sensing_feature.toml`") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"{CHOSEN_FEATURE_FILE}: TOML syntax error ({e})") from None
-
-
 def chosen_feature() -> FootPhaseFeature:
     """The project's sensing feature (``hexlib/data/sensing_feature.toml``, chosen by notebook 02)."""
-    d = _chosen_feature_table()
+    d = load_package_toml(CHOSEN_FEATURE_FILE)
     try:
         return FootPhaseFeature(measure=d["measure"], leg=int(d["leg"]), phase_deg=float(d["phase_deg"]),
                                 stat=d["stat"])
@@ -167,7 +153,7 @@ def stamp_is_current(stamp_text: str, digest: str) -> tuple[bool, str]:
 
 def chosen_feature_provenance() -> dict:
     """How the chosen feature was selected (criterion, score, notebook), as stored beside it."""
-    return dict(_chosen_feature_table().get("provenance", {}))
+    return dict(load_package_toml(CHOSEN_FEATURE_FILE).get("provenance", {}))
 
 
 # ---------------------------------------------------------------------------- choosing a feature

@@ -113,7 +113,7 @@ def test_variants_agree_with_the_parameter_files_and_the_calibration():
     import hexlib.params as params
 
     v = params.model_variants()
-    default = params._load(params.VARIANTS_FILE)["default"]["name"]
+    default = params.load_package_toml(params.VARIANTS_FILE)["default"]["name"]
     robot = params.nominal_robot()
     spec = params.variance_spec()
     assert v[default]["drive_voltage_v"] == robot.drive.voltage_v

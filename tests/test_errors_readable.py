@@ -65,13 +65,26 @@ def test_parameter_file_errors_name_file_section_and_key(tmp_path, monkeypatch):
     for text, msg in cases:
         p = _write(tmp_path, text)
         monkeypatch.setattr(params, "NOMINAL_FILE", p)
-        params._load.cache_clear()
+        params.load_package_toml.cache_clear()
         with pytest.raises(ValueError, match=msg):
             params.nominal_robot()
-    params._load.cache_clear()
+    params.load_package_toml.cache_clear()
 
 
 def test_missing_parameter_file_says_what_to_do(tmp_path, monkeypatch):
     monkeypatch.setattr(params, "NOMINAL_FILE", tmp_path / "nope.toml")
-    with pytest.raises(FileNotFoundError, match=r"nope\.toml.*git checkout"):
+    with pytest.raises(FileNotFoundError, match=r"nope\.toml.*git checkout -- hexlib/data/nope\.toml"):
         params.nominal_robot()
+
+
+def test_every_package_data_file_goes_through_the_one_reader(tmp_path, monkeypatch):
+    """The paper's numbers and the chosen feature are read like the parameter files: errors name the file."""
+    from hexlib import paper, sensing
+
+    monkeypatch.setattr(paper, "PAPER_VALUES_FILE", tmp_path / "paper_values.toml")
+    with pytest.raises(FileNotFoundError, match=r"git checkout -- hexlib/data/paper_values\.toml"):
+        paper.value("fig10.pso_mean_mm_s")
+    bad = _write(tmp_path, "measure = ")
+    monkeypatch.setattr(sensing, "CHOSEN_FEATURE_FILE", bad)
+    with pytest.raises(ValueError, match="is not valid TOML"):
+        sensing.chosen_feature()
