@@ -47,7 +47,11 @@ def _healthy(y):
     return True
 
 
-@njit(cache=True)
+# error_model="numpy": without it numba tests every float division for a zero divisor (to raise
+# ZeroDivisionError), which costs ~40 % of a step.  Every divisor here is positive by construction
+# (masses, modal masses, step lengths, a force above the friction limit, a sliding speed above
+# v_slip), so the numbers are bit-identical; a non-finite state would still be caught by _healthy.
+@njit(cache=True, error_model="numpy")
 def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_phase,
             out, fsum, fsq, fcnt, rec_y, rec_foot, rec_mode, rec_u, m_min_end=-1, se_abs=-1.0, se_rel=0.0):
     """Integrate one robot for ``n_steps`` steps; fill its outputs (see module docstring).
@@ -224,7 +228,7 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_p
     return n_rec
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, error_model="numpy")
 def run_batch(P, LEG, TER, Y0, n_steps, m_start, m_end, n_phase, want_phase, out, fsum, fsq, fcnt,
               m_min_end, se_abs, se_rel):
     """All robots in parallel (one thread per robot at a time), no trajectory recording."""
