@@ -122,6 +122,41 @@ def test_independent_of_batch_composition(swarm):
     assert other[0] == batch.speed_mm_s[4] and other[1] == batch.speed_mm_s[2]
 
 
+def test_packed_rows_from_the_cache_equal_fresh_ones(swarm, monkeypatch):
+    monkeypatch.setattr(assemble, "_ROWS", type(assemble._ROWS)())
+    f, D = np.array([120.0, 480.0, 950.0, 300.0, 700.0, 60.0]), np.full(6, 0.4)
+    fresh = assemble.pack(swarm, f, D, None, 0.02)
+    assert len(assemble._ROWS) == len(swarm)
+    cached = assemble.pack(swarm, f, D, None, 0.02)
+    for a, b in zip(fresh, cached):
+        np.testing.assert_array_equal(a, b)
+    for rob in swarm:
+        expected = assemble._compute_rows(rob)
+        got = assemble.robot_rows(rob)
+        for a, b in zip(expected[:4], got[:4]):
+            np.testing.assert_array_equal(a, b)
+            assert not b.flags.writeable  # a caller cannot change what later batches are packed from
+        assert got[4] == expected[4]
+    # the packed batch is the caller's own copy
+    assert all(a.flags.writeable for a in cached)
+
+
+def test_packed_rows_keyed_exactly_signed_zero_and_bounded(robot, monkeypatch):
+    monkeypatch.setattr(assemble, "_ROWS", type(assemble._ROWS)())
+    plus = robot.replace(terrain=dataclasses.replace(robot.terrain, slope_rad=0.0))
+    minus = robot.replace(terrain=dataclasses.replace(robot.terrain, slope_rad=-0.0))
+    assert plus == minus and repr(plus) != repr(minus)  # equal dataclasses, different bits
+    gx_plus = assemble.robot_rows(plus)[0][assemble.P_GX]
+    gx_minus = assemble.robot_rows(minus)[0][assemble.P_GX]
+    assert np.signbit(gx_plus) != np.signbit(gx_minus)
+    monkeypatch.setattr(assemble, "_ROWS_MAX", 3)
+    for k in range(5):
+        assemble.robot_rows(robot.replace(drive=Drive(voltage_v=100.0 + k)))
+    assert len(assemble._ROWS) == 3
+    with pytest.raises(ValueError, match="Robot"):
+        assemble.robot_rows("not a robot")
+
+
 # ---- (c) input validation ------------------------------------------------------------------------
 
 @pytest.mark.parametrize("freq", [0.0, -100.0, float("nan"), float("inf"), 4.9, 2501.0])

@@ -8,6 +8,8 @@ on the slope, the leg layout and the terrain tracks.
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -142,7 +144,11 @@ def max_model_frequency_hz(robot: Robot, modes: LegModes | None = None) -> float
 def auto_time_step(robot: Robot, frequency_hz: float, steps_per_period: float = 40.0,
                    dt_max_s: float = 7.5e-6, modes: LegModes | None = None) -> float:
     """dt = min(dt_max, 1 / (steps_per_period * f_max)), f_max over model and drive frequencies."""
-    f_max = max(max_model_frequency_hz(robot, modes), frequency_hz)
+    return _time_step(max_model_frequency_hz(robot, modes), frequency_hz, steps_per_period, dt_max_s)
+
+
+def _time_step(f_model_hz, frequency_hz, steps_per_period, dt_max_s):
+    f_max = max(f_model_hz, frequency_hz)
     return min(dt_max_s, 1.0 / (steps_per_period * f_max))
 
 
@@ -159,56 +165,96 @@ def pack(robots, frequency_hz, duty_cycle, dt_s, settle_s, steps_per_period=40.0
     TER = np.zeros((n, 2, N_TRACK))
     Y0 = np.zeros((n, N_STATE))
     for r, rob in enumerate(robots):
-        modes = leg_modes(rob)
-        m_tot = total_mass(rob, modes)
+        p, leg, ter, y0, f_model = robot_rows(rob)
+        P[r] = p
+        LEG[r] = leg
+        TER[r] = ter
+        Y0[r] = y0
         if auto:
-            dt_s[r] = auto_time_step(rob, float(frequency_hz[r]), steps_per_period, dt_max_s, modes)
-        t = rob.terrain
-        g = rob.gravity_m_s2
-        P[r, P_MASS] = m_tot
-        P[r, P_IXX] = rob.body.inertia_roll_kg_m2
-        P[r, P_IYY] = rob.body.inertia_pitch_kg_m2
-        P[r, P_KN] = t.normal_stiffness_n_m
-        P[r, P_KT] = t.tangential_stiffness_n_m
-        # foot-referred effective mass = mean V-mode modal mass of the legs
-        cn = contact_damping(t.restitution, t.normal_stiffness_n_m, float(modes.mass_v_kg.mean()))
-        P[r, P_CN] = cn
-        P[r, P_CT] = cn  # ASSUMPTION tangential damping equal to normal damping
-        P[r, P_MUS] = t.mu_static
-        P[r, P_MUK] = t.mu_kinetic
-        P[r, P_GX] = -g * math.sin(t.slope_rad)  # uphill along +x for a positive slope
-        P[r, P_GZ] = -g * math.cos(t.slope_rad)
-        P[r, P_V0] = rob.drive.voltage_v
+            dt_s[r] = _time_step(f_model, float(frequency_hz[r]), steps_per_period, dt_max_s)
         P[r, P_FREQ] = frequency_hz[r]
         P[r, P_DUTY] = duty_cycle[r]
         P[r, P_DT] = dt_s[r]
         P[r, P_TON] = settle_s
-        P[r, P_SHIFT] = 0.0 if rob.drive.tripod_shift == "half_period" else 1.0
-        P[r, P_TDX] = track_spacing(t.roughness_corr_m)
-        P[r, P_ROUGH] = 1.0 if t.roughness_rms_m > 0 else 0.0
-        TER[r] = roughness_tracks(t.roughness_rms_m, t.roughness_corr_m, t.roughness_seed)
-        foot, root, side = leg_geometry(rob)
-        a = modes.alpha_rad
-        LEG[r, :, L_R0:L_R0 + 3] = foot
-        LEG[r, :, L_ROOT:L_ROOT + 3] = root
-        LEG[r, :, L_DV] = np.sin(a)
-        LEG[r, :, L_DV + 2] = np.cos(a)
-        LEG[r, :, L_DH] = np.cos(a)
-        LEG[r, :, L_DH + 2] = -np.sin(a)
-        LEG[r, :, L_MV] = modes.mass_v_kg
-        LEG[r, :, L_KV] = modes.stiff_v_n_m
-        LEG[r, :, L_CV] = modes.damp_v_n_s_m
-        LEG[r, :, L_GV] = modes.gain_v_n_per_v
-        LEG[r, :, L_GAV] = modes.gamma_v_kg
-        LEG[r, :, L_MH] = modes.mass_h_kg
-        LEG[r, :, L_KH] = modes.stiff_h_n_m
-        LEG[r, :, L_CH] = modes.damp_h_n_s_m
-        LEG[r, :, L_GH] = modes.gain_h_n_per_v
-        LEG[r, :, L_GAH] = modes.gamma_h_kg
-        LEG[r, :, L_TRIPOD] = TRIPOD
-        LEG[r, :, L_SIDE] = side
-        Y0[r] = static_initial_state(LEG[r], m_tot, g, t.normal_stiffness_n_m, TER[r], P[r])
     return P, LEG, TER, Y0, dt_s
+
+
+# The rows of a robot do not depend on the drive, and an optimiser packs the same robots at every
+# iteration (the beam modes and terrain tracks are ~1 ms a robot, ~7 % of a trial): keep the last
+# ones.  The key is repr(robot), exact for every float (0.0 and -0.0 differ), as in the atlas digests.
+_ROWS_MAX = 2048
+_ROWS: OrderedDict = OrderedDict()
+_ROWS_LOCK = threading.Lock()
+
+
+def robot_rows(rob: Robot):
+    """Read-only (P row without the drive entries, LEG, TER, Y0, highest model frequency) of one robot."""
+    if not isinstance(rob, Robot):
+        raise ValueError(f"robots must be hexlib Robot objects, got {type(rob).__name__}")
+    key = repr(rob)
+    with _ROWS_LOCK:
+        got = _ROWS.get(key)
+        if got is not None:
+            _ROWS.move_to_end(key)
+            return got
+    got = _compute_rows(rob)
+    with _ROWS_LOCK:
+        _ROWS[key] = got
+        while len(_ROWS) > _ROWS_MAX:
+            _ROWS.popitem(last=False)
+    return got
+
+
+def _compute_rows(rob: Robot):
+    modes = leg_modes(rob)
+    m_tot = total_mass(rob, modes)
+    t = rob.terrain
+    g = rob.gravity_m_s2
+    p = np.zeros(N_P)
+    p[P_MASS] = m_tot
+    p[P_IXX] = rob.body.inertia_roll_kg_m2
+    p[P_IYY] = rob.body.inertia_pitch_kg_m2
+    p[P_KN] = t.normal_stiffness_n_m
+    p[P_KT] = t.tangential_stiffness_n_m
+    # foot-referred effective mass = mean V-mode modal mass of the legs
+    cn = contact_damping(t.restitution, t.normal_stiffness_n_m, float(modes.mass_v_kg.mean()))
+    p[P_CN] = cn
+    p[P_CT] = cn  # ASSUMPTION tangential damping equal to normal damping
+    p[P_MUS] = t.mu_static
+    p[P_MUK] = t.mu_kinetic
+    p[P_GX] = -g * math.sin(t.slope_rad)  # uphill along +x for a positive slope
+    p[P_GZ] = -g * math.cos(t.slope_rad)
+    p[P_V0] = rob.drive.voltage_v
+    p[P_SHIFT] = 0.0 if rob.drive.tripod_shift == "half_period" else 1.0
+    p[P_TDX] = track_spacing(t.roughness_corr_m)
+    p[P_ROUGH] = 1.0 if t.roughness_rms_m > 0 else 0.0
+    ter = roughness_tracks(t.roughness_rms_m, t.roughness_corr_m, t.roughness_seed)
+    foot, root, side = leg_geometry(rob)
+    a = modes.alpha_rad
+    leg = np.zeros((N_LEGS, N_L))
+    leg[:, L_R0:L_R0 + 3] = foot
+    leg[:, L_ROOT:L_ROOT + 3] = root
+    leg[:, L_DV] = np.sin(a)
+    leg[:, L_DV + 2] = np.cos(a)
+    leg[:, L_DH] = np.cos(a)
+    leg[:, L_DH + 2] = -np.sin(a)
+    leg[:, L_MV] = modes.mass_v_kg
+    leg[:, L_KV] = modes.stiff_v_n_m
+    leg[:, L_CV] = modes.damp_v_n_s_m
+    leg[:, L_GV] = modes.gain_v_n_per_v
+    leg[:, L_GAV] = modes.gamma_v_kg
+    leg[:, L_MH] = modes.mass_h_kg
+    leg[:, L_KH] = modes.stiff_h_n_m
+    leg[:, L_CH] = modes.damp_h_n_s_m
+    leg[:, L_GH] = modes.gain_h_n_per_v
+    leg[:, L_GAH] = modes.gamma_h_kg
+    leg[:, L_TRIPOD] = TRIPOD
+    leg[:, L_SIDE] = side
+    y0 = static_initial_state(leg, m_tot, g, t.normal_stiffness_n_m, ter, p)
+    f_model = max_model_frequency_hz(rob, modes)
+    for arr in (p, leg, ter, y0):
+        arr.setflags(write=False)
+    return p, leg, ter, y0, f_model
 
 
 def static_initial_state(leg_arr, m_tot, g, kn, ter, p):
