@@ -8,7 +8,7 @@ least noisy):
 * ``trial_ms``: one trial of one robot at the default settings (the nominal robot at 500 Hz, D 0.5,
   and the mean over the 16 sampled robots), one thread; best of 9, with the slowest as ``trial_ms_max``
   (this shared machine's speed drifts by up to ~2x from one minute to the next); the robot's
-  drive-independent arrays are packed once and cached (``hexlib.model.assemble.robot_rows``), as in
+  arrays that do not depend on f and D are packed once and cached (``hexlib.model.assemble.robot_rows``), as in
   an optimiser's loop, so a robot never seen before costs ~1 ms more;
 * ``batch200_s``: one 200-robot ``walking_speed`` batch on all threads;
 * ``cpso200x50_s``: a 200-robot, 50-iteration CPSO run (Table I) with the simulator in the loop;

@@ -149,6 +149,15 @@ def test_packed_rows_keyed_exactly_signed_zero_and_bounded(robot, monkeypatch):
     gx_plus = assemble.robot_rows(plus)[0][assemble.P_GX]
     gx_minus = assemble.robot_rows(minus)[0][assemble.P_GX]
     assert np.signbit(gx_plus) != np.signbit(gx_minus)
+    # numpy's legacy print mode shows float32(0.3) as 0.3: the key must still tell the two apart
+    t = robot.terrain
+    as_float = robot.replace(terrain=dataclasses.replace(t, restitution=0.3))
+    as_f32 = robot.replace(terrain=dataclasses.replace(t, restitution=np.float32(0.3)))
+    with np.printoptions(legacy="1.25"):
+        assert repr(as_float) == repr(as_f32)
+        cn_float = assemble.robot_rows(as_float)[0][assemble.P_CN]
+        cn_f32 = assemble.robot_rows(as_f32)[0][assemble.P_CN]
+    assert cn_f32 == assemble._compute_rows(as_f32)[0][assemble.P_CN] != cn_float
     monkeypatch.setattr(assemble, "_ROWS_MAX", 3)
     for k in range(5):
         assemble.robot_rows(robot.replace(drive=Drive(voltage_v=100.0 + k)))
