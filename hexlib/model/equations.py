@@ -118,6 +118,10 @@ def terrain_height(TER, side, x, dx, rough):
         return 0.0, 0.0
     n = TER.shape[1]
     u = x / dx
+    if not math.isfinite(u):
+        # a diverged state (caught by the fast path's health check a few steps later): converting NaN
+        # to an index is undefined, so no terrain is read
+        return 0.0, 0.0
     k = math.floor(u)
     f = u - k
     i0 = int(k % n)

@@ -208,6 +208,10 @@ def run_one(P, LEG, TER, y0, n_steps, m_start, m_end, n_phase, rec_every, want_p
                 y_prev[j] = y[j]
         c_prev = c
         if stop:
+            # the health check runs every 128 steps: an early stop must not skip it
+            if not _healthy(y):
+                status = 1
+                t_fail = t1
             break
     den = s_n * s_tt - s_t * s_t
     if status == 0 and s_n >= 3 and den > 0:
