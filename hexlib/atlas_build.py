@@ -135,10 +135,10 @@ def main(argv=None):
     c.add_argument("--pool", action="append", choices=sorted(atlas.POOLS), help="pool(s); default: all")
     args = p.parse_args(argv)
     if args.cmd == "check":
-        bad = [pool for pool in (args.pool or list(atlas.POOLS)) if atlas_status(pool) != "ok"]
-        for pool in args.pool or list(atlas.POOLS):
-            print(f"{pool}: {atlas_status(pool)}")
-        return 1 if bad else 0
+        status = {pool: atlas_status(pool) for pool in args.pool or list(atlas.POOLS)}
+        for pool, st in status.items():
+            print(f"{pool}: {st}")
+        return 1 if any(st != "ok" for st in status.values()) else 0
     if args.cmd == "build":
         if args.if_stale:
             args.pool = [pool for pool in (args.pool or list(atlas.POOLS)) if atlas_status(pool) != "ok"]

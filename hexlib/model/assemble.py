@@ -7,11 +7,11 @@ on the slope, the leg layout and the terrain tracks.
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import numbers
+import pickle
 import threading
 from collections import OrderedDict
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -63,7 +63,7 @@ from .terrain import N_TRACK, roughness_tracks, track_spacing
 FREQ_MIN_HZ, FREQ_MAX_HZ = 5.0, 2500.0
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclass(frozen=True)
 class LegModes:
     """Modal data of the six legs of one robot (arrays of shape (6,), SI units)."""
 
@@ -182,29 +182,12 @@ def pack(robots, frequency_hz, duty_cycle, dt_s, settle_s, steps_per_period=40.0
 
 # A robot's rows do not depend on the drive frequency and duty cycle, and an optimiser packs the same
 # robots at every iteration (the beam modes and terrain tracks are ~1 ms a robot, ~7 % of a trial):
-# keep the last ones.  The key holds every field of the robot, the drive amplitude included, exactly.
+# keep the last ones.  The key is the robot's pickle: every field, the drive amplitude included, with
+# its type and exact bits (0.0 and -0.0, float32(0.3) and 0.3 differ; repr is not exact for every
+# number type under numpy's legacy print modes).
 _ROWS_MAX = 2048
 _ROWS: OrderedDict = OrderedDict()
 _ROWS_LOCK = threading.Lock()
-
-
-def robot_key(obj):
-    """Exact, hashable key of a robot: every leaf as (type, repr, float bits).
-
-    repr alone is not exact for every number type (numpy's legacy print modes show float32(0.3) as
-    0.3); the type name and ``float.hex`` make two robots share a key only if their values are the
-    same numbers of the same types.
-    """
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return (type(obj).__qualname__,) + tuple((f.name, robot_key(getattr(obj, f.name)))
-                                                 for f in dataclasses.fields(obj))
-    if isinstance(obj, (tuple, list)):
-        return (type(obj).__qualname__,) + tuple(robot_key(v) for v in obj)
-    if isinstance(obj, np.ndarray):  # repr elides long arrays
-        return ("ndarray", str(obj.dtype), obj.shape) + tuple(robot_key(v) for v in obj.ravel().tolist())
-    if isinstance(obj, numbers.Real) and not isinstance(obj, numbers.Integral):
-        return (type(obj).__qualname__, repr(obj), float(obj).hex())
-    return (type(obj).__qualname__, repr(obj))
 
 
 def robot_rows(rob: Robot):
@@ -212,7 +195,7 @@ def robot_rows(rob: Robot):
     highest model frequency), computed once per distinct robot."""
     if not isinstance(rob, Robot):
         raise ValueError(f"robots must be hexlib Robot objects, got {type(rob).__name__}")
-    key = robot_key(rob)
+    key = pickle.dumps(rob, protocol=5)
     with _ROWS_LOCK:
         got = _ROWS.get(key)
         if got is not None:
