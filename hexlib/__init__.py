@@ -6,7 +6,7 @@ equations of motion, fast and reference integrators) -> :mod:`hexlib.sensing` ->
 
 from importlib import metadata as _metadata
 
-from .model import SimSettings, SimulationDiverged, SpeedDetails, Trajectory, simulate, walking_speed
+from .model import Ensemble, SimSettings, SimulationDiverged, SpeedDetails, Trajectory, simulate, walking_speed
 from .params import Robot, nominal_robot
 from .swarm import sample_swarm
 
@@ -15,5 +15,5 @@ try:  # one source of truth: the version in pyproject.toml, as installed
 except _metadata.PackageNotFoundError:  # imported from a source tree that was never installed
     __version__ = "0+unknown"
 
-__all__ = ["Robot", "nominal_robot", "sample_swarm", "simulate", "walking_speed", "SimSettings",
+__all__ = ["Robot", "nominal_robot", "sample_swarm", "simulate", "walking_speed", "Ensemble", "SimSettings",
            "SimulationDiverged", "SpeedDetails", "Trajectory"]

@@ -214,6 +214,12 @@ class Atlas:
     meta: dict = field(default_factory=dict)
 
     @property
+    def fingerprint(self) -> dict | None:
+        """The environment that built the atlas (:mod:`hexlib.reproducibility`); None for atlases built
+        before fingerprints were recorded (their re-simulation is judged statistically everywhere)."""
+        return self.meta.get("environment")
+
+    @property
     def n_robots(self) -> int:
         return int(self.speed_mm_s.shape[0])
 

@@ -26,6 +26,7 @@ from .atlas import (
     pool_robots,
     save_atlas,
 )
+from .reproducibility import environment_fingerprint
 
 __all__ = ["build_atlas", "atlas_status", "atlas_cell", "main"]
 
@@ -97,6 +98,7 @@ def build_atlas(pool: str, *, directory=None, cache_dir=None, robots_per_cell: i
         "n_invalid": int((~valid).sum()), "build_seconds_this_call": round(time.perf_counter() - t0, 1),
         "settings": "hexlib.model.sim.SimSettings() defaults (paper timeline)",
         "inputs_digest": pool_digest(pool) if n == atlas.POOLS[pool][1] else f"partial build ({n} robots)",
+        "environment": environment_fingerprint(),
     }
     built = atlas.Atlas(pool=pool, diversity=diversity, frequency_hz=atlas.ATLAS_FREQS_HZ.copy(),
                         duty_cycle=atlas.ATLAS_DUTIES.copy(), speed_mm_s=speed, channels=chan,

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ._validation import check_int
 from .landscape import FAST_MM_S, SLOW_MM_S
 from .optimize import ParticleSwarm
 from .optimize.space import SearchSpace, initial_positions
@@ -110,22 +111,25 @@ def iteration_summary(history: pd.DataFrame, current: str = "speed_mm_s") -> pd.
     }).reset_index()
 
 
-def pso_level_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
+def pso_level_cell(config: dict, rng: np.random.Generator, *, member: int = 0) -> pd.DataFrame:
     """One PSO run (Table I weights, uniform random starts, simulator in the loop) for a knob setting.
 
     ``config``: ``drive_voltage_v``, ``root_height_sigma_m``, ``n_robots``, ``n_iterations``.
     Returns one row per iteration: swarm means of the current and best speed, and the fractions of
     the current trials below 2 mm/s and above 5 mm/s. A swarm in which a robot diverges gives one
-    row with ``diverged = True`` (the setting is then reported, not silently dropped).
+    row with ``diverged = True`` (the setting is then reported, not silently dropped).  ``member`` k > 0
+    runs every trial as perturbation member k (:class:`hexlib.model.sim.Ensemble`; for re-checks).
     """
     from .model.sim import SimulationDiverged
+    from .optimize.objective import RobotSwarmObjective
 
     v0, sigma = check_knobs(config["drive_voltage_v"], config["root_height_sigma_m"])
     swarm_rng, init_rng, run_rng = rng.spawn(3)
     robots = calibration_swarm(int(config["n_robots"]), swarm_rng, v0, sigma)
     init = initial_positions(SearchSpace(), len(robots), init_rng)
     try:
-        res = ParticleSwarm().run(robots, int(config["n_iterations"]), rng=run_rng, init=init, progress=False)
+        swarm = RobotSwarmObjective(robots, sim_kwargs={"member": member}) if member else robots
+        res = ParticleSwarm().run(swarm, int(config["n_iterations"]), rng=run_rng, init=init, progress=False)
     except SimulationDiverged as e:
         return pd.DataFrame({"iteration": [-1], "mean_speed_mm_s": [np.nan], "mean_best_speed_mm_s": [np.nan],
                              "frac_slow": [np.nan], "frac_fast": [np.nan], "diverged": [True],
@@ -456,8 +460,19 @@ def load_tables(directory: Path | str | None = None, amendment: int | None = Non
     return out
 
 
-def recheck_run(runs: pd.DataFrame, *, drive_voltage_v, root_height_sigma_m, n_robots, n_iterations, seed) -> bool:
-    """Re-simulate one stored :func:`pso_level_cell` run; True if identical, else AssertionError."""
+def recheck_run(runs: pd.DataFrame, *, drive_voltage_v, root_height_sigma_m, n_robots, n_iterations, seed,
+                n_members: int = 8, stored_fingerprint: dict | None = None):
+    """Re-simulate one stored :func:`pso_level_cell` run by the one re-simulation rule
+    (:func:`hexlib.reproducibility.compare_simulated`); returns the agreements, raises AssertionError if
+    any value is outside them.
+
+    In the environment that made the table (``stored_fingerprint``, by default the one recorded beside
+    the calibration tables): the run must be bit-identical.  Elsewhere the whole run is repeated as
+    ``n_members`` perturbation members (every trial of member k uses dt * (1 + k 1e-12)); the stored
+    iteration means must lie within max(floor, 4 SE) of the members' mean, the stored run carrying the
+    member spread as its SE (floor 0.01 mm/s for speeds, one robot for the fractions).
+    """
+    from .reproducibility import compare_simulated, environment_fingerprint, same_environment
     from .sweep import DEFAULT_BASE_SEED, cell_rng
 
     cfg = dict(drive_voltage_v=float(drive_voltage_v), root_height_sigma_m=float(root_height_sigma_m),
@@ -467,12 +482,42 @@ def recheck_run(runs: pd.DataFrame, *, drive_voltage_v, root_height_sigma_m, n_r
         sel = sel[np.isclose(sel[k].astype(float), float(v), rtol=0, atol=1e-15)]
     if sel.empty:
         raise ValueError(f"no stored run with {cfg}, seed {seed}")
-    fresh = pso_level_cell(cfg, cell_rng(DEFAULT_BASE_SEED, int(seed)))
-    cols = ["iteration", "mean_speed_mm_s", "mean_best_speed_mm_s", "frac_slow", "frac_fast"]
-    a = sel[cols].reset_index(drop=True).astype(float)
-    b = fresh[cols].reset_index(drop=True).astype(float)
-    pd.testing.assert_frame_equal(a, b, check_exact=True)
-    return True
+    n_members = check_int(n_members, "n_members", low=2, high=64)
+    if stored_fingerprint is None:
+        stored_fingerprint = tables_fingerprint()
+    current = environment_fingerprint()
+    same = same_environment(stored_fingerprint, current)
+    members = [0] if same else range(n_members)
+    fresh = [pso_level_cell(cfg, cell_rng(DEFAULT_BASE_SEED, int(seed)), member=k) for k in members]
+    cols = ["mean_speed_mm_s", "mean_best_speed_mm_s", "frac_slow", "frac_fast"]
+    a = sel.sort_values("iteration")
+    m = np.stack([f.sort_values("iteration")[cols].to_numpy(float) for f in fresh])
+    if not np.array_equal(a["iteration"].to_numpy(), fresh[0].sort_values("iteration")["iteration"].to_numpy()):
+        raise AssertionError(f"the re-run of {cfg}, seed {seed} has other iterations than the stored one")
+    out = []
+    for j, c in enumerate(cols):
+        floor = 0.01 if c.endswith("mm_s") else 1.0 / cfg["n_robots"]
+        labels = [f"iteration {i}" for i in a["iteration"]]
+        if same:
+            agr = compare_simulated(a[c], m[0, :, j], stored_fingerprint=stored_fingerprint, current_fingerprint=current,
+                                    what=f"calibration run {c}", labels=labels)
+        else:
+            sd = m[:, :, j].std(axis=0, ddof=1)
+            agr = compare_simulated(a[c], m[:, :, j].mean(axis=0), stored_se=sd, fresh_se=sd / np.sqrt(len(members)),
+                                    stored_fingerprint=stored_fingerprint, current_fingerprint=current,
+                                    what=f"calibration run {c}", labels=labels, abs_floor=floor,
+                                    unit=None if c.endswith("mm_s") else "(fraction)")
+        out.append(agr)
+    for agr in out:
+        agr.check()
+    return out
+
+
+def tables_fingerprint(amendment: int | None = None) -> dict | None:
+    """The environment recorded beside the calibration tables (None: written before fingerprints existed)."""
+    from .reproducibility import read_fingerprint
+
+    return read_fingerprint(tables_dir(amendment) / "environment.json")
 
 
 def main(argv=None) -> int:
@@ -526,6 +571,9 @@ def main(argv=None) -> int:
             tab.to_csv(out / "heldout_runs.csv", index=False)
             heldout_verdicts(pd.read_csv(out / "confirm_runs.csv"), tab, proto).to_csv(out / "heldout.csv", index=False)
     (out / "inputs_digest.txt").write_text(protocol_digest(amendment=args.amendment) + "\n" + feature_stamp() + "\n")
+    from .reproducibility import write_fingerprint
+
+    write_fingerprint(out / "environment.json")
     print(f"stage {args.stage}: tables written to {out}")
     return 0
 

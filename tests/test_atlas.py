@@ -126,24 +126,29 @@ def test_build_small_grid_matches_walking_speed(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("pool", sorted(POOLS))
 def test_committed_atlas_nodes_are_real_simulations(pool):
-    """Two random nodes of every committed pool re-simulated: identical to the stored speed."""
-    from hexlib.model.sim import walking_speed
+    """Six random nodes of every committed pool re-simulated by the one re-simulation rule: bit-identical
+    in the environment that built the atlas, within max(0.01 mm/s, 4 SE) of a perturbation ensemble
+    elsewhere (hexlib.reproducibility)."""
+    from hexlib.reproducibility import recheck_trials
 
     a = load_atlas(pool)
     d, n, seed = POOLS[pool]
     assert a.n_robots == n and a.diversity == d
     assert np.all(np.isfinite(a.speed_mm_s[a.valid])) and np.all(np.isfinite(a.channels[a.valid]))
     rng = np.random.default_rng(sum(map(ord, pool)))  # fixed per pool (str hash is salted)
-    r = rng.choice(a.valid_robots, 2)
-    fi = rng.integers(0, a.frequency_hz.size, 2)
-    di = rng.integers(0, a.duty_cycle.size, 2)
+    r = rng.choice(a.valid_robots, 6)
+    fi = rng.integers(0, a.frequency_hz.size, 6)
+    di = rng.integers(0, a.duty_cycle.size, 6)
     robots = A.pool_robots(pool)
-    det = walking_speed([robots[i] for i in r], a.frequency_hz[fi], a.duty_cycle[di], return_details=True)
-    np.testing.assert_array_equal(a.speed_mm_s[r, fi, di], det.speed_mm_s)
     j = a.channel_index("z_L3_340")
-    np.testing.assert_array_equal(a.channels[r, fi, di, j], det.feature("z", 2, 340.0).astype(np.float32))
+    checks = recheck_trials(a.speed_mm_s[r, fi, di], [robots[i] for i in r], a.frequency_hz[fi], a.duty_cycle[di],
+                            stored_fingerprint=a.fingerprint, what=f"atlas {pool}",
+                            stored_feature=a.channels[r, fi, di, j], feature=("z", 2, 340.0))
+    for c in checks:
+        assert c.n_compared == 6
+        c.check()
     h, _ = A.hidden_parameters([robots[i] for i in r])
-    np.testing.assert_array_equal(a.hidden[r], h)
+    np.testing.assert_array_equal(a.hidden[r], h)  # the robots themselves are the same on every machine
 
 
 def test_worst_speed_and_sliding_mask(syn):

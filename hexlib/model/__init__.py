@@ -39,7 +39,7 @@ def _invalidate_stale_numba_cache():
 _invalidate_stale_numba_cache()
 
 from .assemble import leg_modes, max_model_frequency_hz, total_mass  # noqa: E402
-from .sim import SimSettings, SimulationDiverged, SpeedDetails, Trajectory, simulate, walking_speed  # noqa: E402
+from .sim import Ensemble, SimSettings, SimulationDiverged, SpeedDetails, Trajectory, simulate, walking_speed  # noqa: E402
 
-__all__ = ["MODEL_VERSION", "SimSettings", "SimulationDiverged", "SpeedDetails", "Trajectory", "simulate", "walking_speed",
+__all__ = ["MODEL_VERSION", "Ensemble", "SimSettings", "SimulationDiverged", "SpeedDetails", "Trajectory", "simulate", "walking_speed",
            "leg_modes", "max_model_frequency_hz", "total_mass"]

@@ -15,7 +15,7 @@ from .._validation import check_real_number, param_array
 from ..params import LEG_NAMES, Robot
 from . import fast
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, pack
-from .equations import F_FX, F_FY, F_FZ, F_GAP, F_PX, F_PY, F_PZ, N_FOOT_OUT, N_STATE
+from .equations import F_FX, F_FY, F_FZ, F_GAP, F_PX, F_PY, F_PZ, N_FOOT_OUT, N_STATE, P_DT
 
 DUTY_MIN, DUTY_MAX = 0.0, 1.0
 #: largest accepted time step: the dt study of notebook 00 goes up to 2e-5 s, where speeds already
@@ -137,6 +137,18 @@ class SpeedDetails:
     n_cycles: np.ndarray
     measures: tuple = fast.MEASURES
     legs: tuple = LEG_NAMES
+    #: With an :class:`Ensemble` (``walking_speed(..., ensemble=...)``): ``speed_mm_s`` is the mean of
+    #: ``n_members`` perturbed members, ``speed_se_mm_s`` its standard error and ``speed_sd_mm_s`` the
+    #: spread of one member (what a single trial on another machine can differ by);
+    #: ``member_speed_mm_s[r, k]`` holds member k (NaN where the adaptive rule did not run it).  The
+    #: other fields are member means.  Without an ensemble these four are None: one member, no
+    #: uncertainty measured.
+    speed_se_mm_s: np.ndarray | None = None
+    speed_sd_mm_s: np.ndarray | None = None
+    #: member spread (SD) of ``phase_mean`` (ensemble only): ``feature(..., stat="mean_sd")``
+    phase_mean_sd: np.ndarray | None = None
+    n_members: np.ndarray | None = None
+    member_speed_mm_s: np.ndarray | None = None
 
     def feature(self, measure: str, leg: int, phase_deg: float, stat: str = "mean") -> np.ndarray:
         """One sensing feature per robot: ``stat`` of ``measure`` of ``leg`` at the nearest phase bin."""
@@ -146,9 +158,11 @@ class SpeedDetails:
             raise ValueError(f"leg={leg!r}: valid range is 0..5 ({', '.join(self.legs)})")
         if not np.isfinite(phase_deg):
             raise ValueError(f"phase_deg={phase_deg!r} must be finite (0-360)")
-        arr = {"mean": self.phase_mean, "std": self.phase_std}.get(stat)
+        arr = {"mean": self.phase_mean, "std": self.phase_std, "mean_sd": self.phase_mean_sd}.get(stat)
+        if stat == "mean_sd" and arr is None:
+            raise ValueError("stat='mean_sd' needs details measured with an ensemble (walking_speed(..., ensemble=True))")
         if arr is None:
-            raise ValueError(f"stat={stat!r}: valid values are 'mean', 'std'")
+            raise ValueError(f"stat={stat!r}: valid values are 'mean', 'std', 'mean_sd'")
         n_phase = self.phase_deg.size
         b = int(round((phase_deg % 360.0) / 360.0 * n_phase)) % n_phase
         return arr[:, self.measures.index(measure), leg, b].copy()
@@ -189,38 +203,84 @@ def _adaptive_tolerances(s: SimSettings) -> tuple[float, float]:
     return s.speed_se_mm_s * 1e-3, s.speed_se_rel
 
 
-def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | None = None,
-                  return_details: bool = False, **settings_kwargs):
-    """Steady-state forward speed (mm/s) of every robot at its own (frequency, duty cycle).
+#: relative step of the time-step perturbation between ensemble members: member k integrates with
+#: dt * (1 + k * 1e-12), a change ~1e4 times below the step's own accuracy and of the order of what
+#: another CPU's BLAS kernels do to the modal pre-computation (last bits)
+ENSEMBLE_DT_STEP = 1e-12
 
-    ``robots``: a Robot or a sequence of them; ``frequency_hz`` / ``duty_cycle``: scalars or arrays of
-    shape (n,).  Keyword settings (``transient_s``, ``window_s``, ``dt_s``, ...) override
-    :class:`SimSettings`.  With ``return_details`` a :class:`SpeedDetails` is returned instead.
-    Raises ``ValueError`` on bad input and :class:`SimulationDiverged` if any robot blows up.
+
+@dataclass(frozen=True)
+class Ensemble:
+    """How a trial's uncertainty is measured: members that differ only by a perturbation of the time
+    step far below its accuracy (member k: dt * (1 + k * :data:`ENSEMBLE_DT_STEP`); member 0 is the
+    unperturbed trial).
+
+    Adaptive (``first < size``): every trial runs members ``offset .. offset + first - 1``; only where
+    their speeds spread by more than ``max(agree_mm_s, agree_rel * |mean|)`` (max - min) are the
+    remaining members up to ``size`` run.  Most nodes are calm (median ensemble SD ~0.004 mm/s), so
+    the cost stays near ``first`` trials.  ``offset`` shifts the member indices: an ensemble with
+    ``offset=size`` is independent of the default one (notebook 00's coverage study uses it).
     """
-    s = resolve_settings(settings, settings_kwargs)
-    robots, freq, duty, dt, P, LEG, TER, Y0 = _prepare(robots, frequency_hz, duty_cycle, s)
-    n = len(robots)
+
+    size: int = 8
+    first: int = 2
+    agree_mm_s: float = 0.005
+    agree_rel: float = 0.0
+    offset: int = 0
+
+    def __post_init__(self):
+        for name, lo, hi in (("size", 2, 256), ("first", 2, 256), ("offset", 0, 10_000)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
+                raise ValueError(f"Ensemble {name}={v!r}: must be an integer in [{lo}, {hi}]")
+        if self.first > self.size:
+            raise ValueError(f"Ensemble first={self.first} exceeds size={self.size}: first must be in [2, size]")
+        check_real_number("agree_mm_s", self.agree_mm_s, 0.0, 100.0, "mm/s")
+        check_real_number("agree_rel", self.agree_rel, 0.0, 1.0)
+
+    @classmethod
+    def full(cls, size: int = 8, offset: int = 0) -> Ensemble:
+        """Every trial runs all ``size`` members (no adaptive stop)."""
+        return cls(size=size, first=size, offset=offset)
+
+
+def as_ensemble(ensemble) -> Ensemble | None:
+    """None, an :class:`Ensemble`, True (the default adaptive one) or an int K (a full K-member one)."""
+    if ensemble is None or ensemble is False:
+        return None
+    if ensemble is True:
+        return Ensemble()
+    if isinstance(ensemble, Ensemble):
+        return ensemble
+    if isinstance(ensemble, (int, np.integer)):
+        return Ensemble.full(int(ensemble))
+    raise ValueError(f"ensemble={ensemble!r}: give None, True, an int K >= 2 or a hexlib.Ensemble")
+
+
+def _run_rows(P, LEG, TER, Y0, dt, freq, s: SimSettings, want_phase: bool):
+    """One fast-kernel batch over packed rows: raw outputs and phase sums."""
+    n = P.shape[0]
     tl = timeline(freq, dt, s)
     out = np.zeros((n, fast.N_OUT))
     fsum = np.zeros((n, s.n_phase, 6, fast.N_MEAS))
     fsq = np.zeros_like(fsum)
     fcnt = np.zeros((n, s.n_phase))
     se_abs, se_rel = _adaptive_tolerances(s)
-    fast.run_batch(P, LEG, TER, Y0, tl.n_steps, tl.m_start, tl.m_end, int(s.n_phase), bool(return_details),
+    fast.run_batch(P, LEG, TER, Y0, tl.n_steps, tl.m_start, tl.m_end, int(s.n_phase), bool(want_phase),
                    out, fsum, fsq, fcnt, tl.m_min_end, se_abs, se_rel)
-    _check_finite(robots, freq, duty, out)
-    speed = out[:, fast.O_SPEED_X] * 1e3
-    if not return_details:
-        return speed
+    return out, fsum, fsq, fcnt
+
+
+def _details(out, fsum, fsq, fcnt, freq, duty, dt, s: SimSettings) -> SpeedDetails:
     cnt = fcnt[:, :, None, None]
-    mean = fsum / cnt
-    var = np.maximum(fsq / cnt - mean**2, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):  # no phase samples when they were not asked for
+        mean = fsum / cnt
+        var = np.maximum(fsq / cnt - mean**2, 0.0)
     # -> [robot, measure, leg, phase]
     mean = np.ascontiguousarray(mean.transpose(0, 3, 2, 1))
     var = np.ascontiguousarray(var.transpose(0, 3, 2, 1))
     return SpeedDetails(
-        speed_mm_s=speed,
+        speed_mm_s=out[:, fast.O_SPEED_X] * 1e3,
         lateral_speed_mm_s=out[:, fast.O_SPEED_Y] * 1e3,
         contact_fraction=out[:, fast.O_CONTACT].copy(),
         mean_height_m=out[:, fast.O_MEAN_Z].copy(),
@@ -231,6 +291,93 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
         frequency_hz=freq, duty_cycle=duty, dt_s=dt,
         n_cycles=np.maximum(out[:, fast.O_N_STROBE].astype(np.int64) - 1, 0),
     )
+
+
+def _members(robots, freq, duty, packed, s, want_phase, rows, ks):
+    """Members ``ks`` (one per entry) of the robots ``rows``: perturbed step, one batch, checked."""
+    P, LEG, TER, Y0, dt = packed
+    P2 = P[rows].copy()
+    scale = 1.0 + np.asarray(ks, float) * ENSEMBLE_DT_STEP
+    P2[:, P_DT] = P2[:, P_DT] * scale
+    dt2 = P2[:, P_DT].copy()
+    raw = _run_rows(P2, LEG[rows], TER[rows], Y0[rows], dt2, freq[rows], s, want_phase)
+    _check_finite([robots[i] for i in rows], freq[rows], duty[rows], raw[0])
+    return raw, dt2
+
+
+def _ensemble_details(robots, freq, duty, packed, s, ens: Ensemble, want_phase) -> SpeedDetails:
+    n = len(robots)
+    ks = np.arange(ens.offset, ens.offset + ens.size)
+    member = np.full((n, ens.size), np.nan)
+    dets = [[] for _ in range(n)]
+    todo = [(r, j) for j in range(ens.first) for r in range(n)]
+    for stage in (0, 1):
+        if not todo:
+            break
+        rows = np.array([r for r, _ in todo], dtype=np.int64)
+        (out, fsum, fsq, fcnt), dt2 = _members(robots, freq, duty, packed, s, want_phase, rows,
+                                               [ks[j] for _, j in todo])
+        d = _details(out, fsum, fsq, fcnt, freq[rows], duty[rows], dt2, s)
+        for i, (r, j) in enumerate(todo):
+            member[r, j] = d.speed_mm_s[i]
+            dets[r].append((d, i))
+        if stage == 1:
+            break
+        got = member[:, :ens.first]
+        spread = got.max(axis=1) - got.min(axis=1)
+        wide = spread > np.maximum(ens.agree_mm_s, ens.agree_rel * np.abs(got.mean(axis=1)))
+        todo = [(r, j) for j in range(ens.first, ens.size) for r in np.flatnonzero(wide)]
+    n_members = np.sum(np.isfinite(member), axis=1)
+    mean = np.nanmean(member, axis=1)
+    sd = np.nanstd(member, axis=1, ddof=1)
+
+    def avg(attr, stat=np.mean, **kw):
+        return np.stack([stat([getattr(d, attr)[i] for d, i in dets[r]], axis=0, **kw) for r in range(n)])
+
+    first = dets[0][0][0]
+    return SpeedDetails(
+        speed_mm_s=mean, lateral_speed_mm_s=avg("lateral_speed_mm_s"), contact_fraction=avg("contact_fraction"),
+        mean_height_m=avg("mean_height_m"), mean_pitch_rad=avg("mean_pitch_rad"), mean_roll_rad=avg("mean_roll_rad"),
+        phase_mean=avg("phase_mean"), phase_std=avg("phase_std"), phase_deg=first.phase_deg,
+        frequency_hz=freq, duty_cycle=duty, dt_s=packed[4],
+        n_cycles=np.array([dets[r][0][0].n_cycles[dets[r][0][1]] for r in range(n)], dtype=np.int64),
+        speed_se_mm_s=sd / np.sqrt(n_members), speed_sd_mm_s=sd, n_members=n_members, member_speed_mm_s=member,
+        phase_mean_sd=avg("phase_mean", np.std, ddof=1),
+    )
+
+
+def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | None = None,
+                  return_details: bool = False, ensemble=None, member: int = 0, **settings_kwargs):
+    """Steady-state forward speed (mm/s) of every robot at its own (frequency, duty cycle).
+
+    ``robots``: a Robot or a sequence of them; ``frequency_hz`` / ``duty_cycle``: scalars or arrays of
+    shape (n,).  Keyword settings (``transient_s``, ``window_s``, ``dt_s``, ...) override
+    :class:`SimSettings`.  With ``return_details`` a :class:`SpeedDetails` is returned instead.
+    ``ensemble`` (an :class:`Ensemble`, True for the default adaptive one, or an int K for K members)
+    measures each trial's uncertainty: the speed is then the member mean and the details carry
+    ``speed_se_mm_s``.  Without it (the default, as every stored table was built) a trial is one member,
+    ``member`` (0: the unperturbed trial; k: time step dt * (1 + k * 1e-12), see :class:`Ensemble`).
+    Raises ``ValueError`` on bad input and :class:`SimulationDiverged` if any robot blows up.
+    """
+    s = resolve_settings(settings, settings_kwargs)
+    ens = as_ensemble(ensemble)
+    robots, freq, duty, dt, P, LEG, TER, Y0 = _prepare(robots, frequency_hz, duty_cycle, s)
+    if isinstance(member, bool) or not isinstance(member, (int, np.integer)) or not 0 <= member <= 100_000:
+        raise ValueError(f"member={member!r}: must be an integer in [0, 100000] (0 = the unperturbed trial)")
+    if ens is not None and member:
+        raise ValueError(f"member={member} with an ensemble: give the ensemble's offset instead")
+    if ens is not None:
+        det = _ensemble_details(robots, freq, duty, (P, LEG, TER, Y0, dt), s, ens, return_details)
+        return det if return_details else det.speed_mm_s
+    if member:
+        raw, dt = _members(robots, freq, duty, (P, LEG, TER, Y0, dt), s, return_details, np.arange(len(robots)),
+                           np.full(len(robots), member))
+    else:
+        raw = _run_rows(P, LEG, TER, Y0, dt, freq, s, return_details)
+        _check_finite(robots, freq, duty, raw[0])
+    if not return_details:
+        return raw[0][:, fast.O_SPEED_X] * 1e3
+    return _details(*raw, freq, duty, dt, s)
 
 
 @dataclass

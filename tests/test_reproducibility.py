@@ -1,0 +1,154 @@
+"""One environment: bit-identical numbers; another: agreement within the measured uncertainty."""
+
+import json
+import os
+import platform
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import hexlib
+from hexlib import Ensemble
+from hexlib.reproducibility import (
+    BIT_FIELDS,
+    compare_simulated,
+    describe,
+    environment_fingerprint,
+    fingerprint_id,
+    read_fingerprint,
+    recheck_trials,
+    same_environment,
+    write_fingerprint,
+)
+
+SHORT = dict(transient_s=0.05, window_s=0.05)
+
+
+def test_fingerprint_names_what_decides_the_bits():
+    fp = environment_fingerprint()
+    for k in BIT_FIELDS + ("lock", "openblas_coretype", "os"):
+        assert k in fp, k
+    assert fp["numpy"] == np.__version__ and fp["python"] == platform.python_version()
+    assert fp["blas"], "threadpoolctl found no BLAS library"
+    assert fingerprint_id(fp) == fingerprint_id(json.loads(json.dumps(fp)))
+    assert same_environment(fp, fp) and not same_environment(None, fp)
+    other = dict(fp, numpy="0.0")
+    assert not same_environment(other, fp)
+    assert fingerprint_id(fp) in describe(fp) and "unknown" in describe(None)
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="OpenBLAS core types are x86-64 names")
+def test_another_blas_kernel_is_another_environment():
+    code = "import json; from hexlib.reproducibility import environment_fingerprint as f; print(json.dumps(f()))"
+    env = dict(os.environ, OPENBLAS_CORETYPE="Sandybridge")
+    other = json.loads(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                      check=True).stdout)
+    here = environment_fingerprint()
+    if os.environ.get("OPENBLAS_CORETYPE", "").lower() == "sandybridge":
+        assert same_environment(other, here)
+    else:
+        assert not same_environment(other, here)
+        assert other["openblas_coretype"] == "Sandybridge"
+
+
+def test_fingerprint_file_round_trip(tmp_path):
+    p = write_fingerprint(tmp_path / "t.env.json")
+    assert same_environment(read_fingerprint(p))
+    assert read_fingerprint(tmp_path / "absent.json") is None
+    (tmp_path / "bad.json").write_text("{")
+    with pytest.raises(ValueError, match="bad.json"):
+        read_fingerprint(tmp_path / "bad.json")
+
+
+def test_same_environment_means_bit_identical():
+    fp = environment_fingerprint()
+    a = np.array([1.0, 2.0, 3.0])
+    ok = compare_simulated(a, a.copy(), stored_fingerprint=fp, what="x")
+    assert ok.passed and ok.rule == "bit-identical" and ok.n_compared == 3 and ok.n_bit_identical == 3
+    bad = compare_simulated(a, np.nextafter(a, 9), stored_fingerprint=fp, what="x")
+    assert not bad.passed and bad.n_outside == 3
+    with pytest.raises(AssertionError, match="3 values compared bit for bit"):
+        bad.check()
+
+
+def test_another_environment_uses_the_statistical_rule():
+    a = np.array([1.0, 2.0, 3.0])
+    # no fingerprint: unknown environment -> max(0.01, 4 SE)
+    ok = compare_simulated(a, a + [0.009, -0.2, 0.0], stored_se=[0.0, 0.06, 0.0], what="speeds")
+    assert ok.passed and ok.rule == "statistical"
+    bad = compare_simulated(a, a + [0.011, 0.0, 0.0], what="speeds", labels=["n1", "n2", "n3"])
+    assert not bad.passed and bad.n_outside == 1 and "n1" in str(bad) and "3 values compared statistically" in str(bad)
+    # combined SE of both sides
+    assert compare_simulated([0.0], [0.45], stored_se=[0.08], fresh_se=[0.08]).passed
+    assert not compare_simulated([0.0], [0.46], stored_se=[0.08], fresh_se=[0.08]).passed
+
+
+def test_compare_refuses_bad_input():
+    with pytest.raises(ValueError, match="stored has 2 values, fresh 1"):
+        compare_simulated([1.0, 2.0], [1.0])
+    with pytest.raises(ValueError, match="non-finite"):
+        compare_simulated([np.nan], [1.0])
+    with pytest.raises(ValueError, match="standard errors"):
+        compare_simulated([1.0], [1.0], stored_se=[-1.0])
+    with pytest.raises(ValueError, match="nothing to compare"):
+        compare_simulated([], [])
+
+
+def test_ensemble_member_zero_is_the_plain_trial():
+    r = hexlib.nominal_robot()
+    f, d = np.array([300.0, 650.0, 900.0]), np.array([0.5, 0.5, 0.5])
+    plain = hexlib.walking_speed([r] * 3, f, d, **SHORT)
+    det = hexlib.walking_speed([r] * 3, f, d, ensemble=Ensemble(size=6, first=2), return_details=True, **SHORT)
+    np.testing.assert_array_equal(det.member_speed_mm_s[:, 0], plain)
+    m1 = hexlib.walking_speed([r] * 3, f, d, member=1, **SHORT)
+    np.testing.assert_array_equal(det.member_speed_mm_s[:, 1], m1)
+    assert not np.array_equal(m1, plain)  # a 1e-12 change of the step is visible in the last bits
+    # adaptive: the extra members run exactly where the first two spread beyond the agreement band
+    spread = np.abs(det.member_speed_mm_s[:, 0] - det.member_speed_mm_s[:, 1])
+    np.testing.assert_array_equal(det.n_members, np.where(spread > 0.005, 6, 2))
+    for k in range(3):
+        m = det.member_speed_mm_s[k, :det.n_members[k]]
+        assert np.all(np.isfinite(m)) and np.all(np.isnan(det.member_speed_mm_s[k, det.n_members[k]:]))
+        assert det.speed_mm_s[k] == pytest.approx(m.mean(), rel=1e-12)
+        assert det.speed_se_mm_s[k] == pytest.approx(m.std(ddof=1) / np.sqrt(m.size), rel=1e-9)
+    assert det.speed_se_mm_s.shape == det.speed_mm_s.shape
+    # same seed-free perturbations: the ensemble is bit-identical when repeated
+    again = hexlib.walking_speed([r] * 3, f, d, ensemble=Ensemble(size=6, first=2), return_details=True, **SHORT)
+    np.testing.assert_array_equal(again.member_speed_mm_s, det.member_speed_mm_s)
+
+
+def test_ensemble_input_errors():
+    r = hexlib.nominal_robot()
+    with pytest.raises(ValueError, match="Ensemble size=1"):
+        Ensemble(size=1)
+    with pytest.raises(ValueError, match="first=9 exceeds size=8"):
+        Ensemble(size=8, first=9)
+    with pytest.raises(ValueError, match="ensemble='x'"):
+        hexlib.walking_speed(r, 300.0, 0.5, ensemble="x", **SHORT)
+    with pytest.raises(ValueError, match="member=-1"):
+        hexlib.walking_speed(r, 300.0, 0.5, member=-1, **SHORT)
+    with pytest.raises(ValueError, match="offset"):
+        hexlib.walking_speed(r, 300.0, 0.5, member=2, ensemble=True, **SHORT)
+    det = hexlib.walking_speed(r, 300.0, 0.5, return_details=True, **SHORT)
+    assert det.speed_se_mm_s is None
+    with pytest.raises(ValueError, match="needs details measured with an ensemble"):
+        det.feature("z", 2, 340.0, stat="mean_sd")
+
+
+def test_recheck_in_the_building_environment_is_bit_for_bit():
+    r = hexlib.sample_swarm(3, np.random.default_rng(4))
+    f, d = np.array([250.0, 500.0, 800.0]), np.array([0.3, 0.5, 0.7])
+    det = hexlib.walking_speed(r, f, d, return_details=True)
+    here = environment_fingerprint()
+    speed, feat = recheck_trials(det.speed_mm_s, r, f, d, stored_fingerprint=here, what="t",
+                                 stored_feature=det.feature("z", 2, 340.0).astype(np.float32), feature=("z", 2, 340.0))
+    assert speed.rule == feat.rule == "bit-identical" and speed.passed and feat.passed
+    tampered = det.speed_mm_s.copy()
+    tampered[1] = np.nextafter(tampered[1], 0)
+    (bad,) = recheck_trials(tampered, r, f, d, stored_fingerprint=here, what="t")
+    assert not bad.passed and bad.n_outside == 1
+    # unknown environment: the statistical rule with a fresh ensemble, which a 1-ulp change passes
+    (stat,) = recheck_trials(tampered, r, f, d, stored_fingerprint=None, what="t", ensemble=Ensemble.full(4))
+    assert stat.rule == "statistical" and stat.passed and stat.n_compared == 3
