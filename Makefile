@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv lint reproduce publish test test-slow golden bench lab clean atlas calibration citation claims
+.PHONY: help venv lock verify test-unit lint reproduce publish test test-slow golden bench lab clean atlas calibration citation claims
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -63,16 +63,25 @@ help: ## Show this help
 # launching interpreter); tools/check_kernel.py verifies it, and only if
 # something shadows it is a kernelspec installed -- with --sys-prefix, i.e.
 # inside $(VENV), nothing is registered globally.
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip
-	$(BIN)/python -m pip install -e '.[dev]'
+	$(BIN)/python -m pip install -r requirements.lock
+	$(BIN)/python -m pip install --no-deps -e .
 	$(BIN)/python tools/check_kernel.py python3 \
 	  || { $(BIN)/python -m ipykernel install --sys-prefix --name python3 \
 	       && $(BIN)/python tools/check_kernel.py python3; }
 	touch $@
 
-venv: $(STAMP) ## Create/update the virtualenv in .venv (pip install -e '.[dev]')
+venv: $(STAMP) ## Create/update the virtualenv in .venv (exact versions of requirements.lock, then hexlib itself)
+
+# The lock file: exact versions of everything `make venv` installs, resolved by uv from the ranges of
+# pyproject.toml (Python 3.11, x86-64 Linux).  `make lock` refreshes it; commit the result.
+LOCK_CMD := uv pip compile pyproject.toml --extra dev --python-version 3.11 --python-platform x86_64-unknown-linux-gnu --no-header -o requirements.lock
+lock: $(STAMP) ## Refresh requirements.lock from pyproject.toml's ranges (uv pip compile), then reinstall
+	$(BIN)/python -m pip install -q uv
+	$(BIN)/$(LOCK_CMD)
+	$(BIN)/python -m pip install -r requirements.lock
 
 # ---------------------------------------------------------------------------
 # Reproduction: execute every notebook with papermill, export HTML, write index.
@@ -131,8 +140,12 @@ build/html/%.html: build/notebooks/%.ipynb | $(STAMP)
 reproduce: $(EXECUTED) $(HTML) | $(STAMP) ## Execute all notebooks/NN_*.ipynb in order -> build/notebooks, build/html/index.html
 	@mkdir -p build/html
 	@if [ -z "$(NOTEBOOKS)" ]; then echo "reproduce: no notebooks matching notebooks/[0-9][0-9]_*.ipynb yet"; fi
-	$(BIN)/python tools/make_index.py --html-dir build/html --notebook-dir build/notebooks --fallback-dir notebooks
 	$(BIN)/python tools/results_tables.py
+	$(BIN)/python tools/reproduction_report.py
+	$(BIN)/python tools/make_index.py --html-dir build/html --notebook-dir build/notebooks --fallback-dir notebooks
+
+verify: $(STAMP) ## Print the reproduction report (regenerated tables vs git HEAD); exit 1 if a verdict changed
+	$(BIN)/python tools/reproduction_report.py --print --strict
 
 # Deliberate: the committed notebooks carry their outputs (figures, tables),
 # so they can be read on GitHub without running anything.  `cp -p` keeps the
@@ -148,11 +161,13 @@ publish: $(EXECUTED) ## Copy executed notebooks from build/notebooks over notebo
 # (HEXLIB_SMOKE=1: small sizes, outputs under build/smoke/); `make test-slow` adds the slow tests
 # (the fresh solve_ivp reference run among them).  Full-size notebooks: `make reproduce`.
 UNIT_MARKS ?= not slow
-test: $(STAMP) citation ## Unit tests (not slow) + nbval of every notebook at smoke size (HEXLIB_SMOKE=1)
+test-unit: $(STAMP) ## The unit tests only (not slow); .ci/run repeats them under OPENBLAS_CORETYPE=Sandybridge
 	$(WARMUP)
 	rc=0; $(TEST_ENV) $(BIN)/python -m pytest -p no:cacheprovider -m "$(UNIT_MARKS)" $(PYTEST_OPTS) tests || rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "test: no tests collected in tests/"; \
 	elif [ $$rc -ne 0 ]; then exit $$rc; fi
+
+test: $(STAMP) citation test-unit ## Unit tests (not slow) + nbval of every notebook at smoke size (HEXLIB_SMOKE=1)
 	@if [ -z "$(NOTEBOOKS)" ]; then \
 	  echo "test: no notebooks matching notebooks/[0-9][0-9]_*.ipynb -- skipping nbval"; \
 	else \
@@ -186,7 +201,7 @@ citation: $(CFF_VENV)/.installed ## Validate CITATION.cff (cffconvert --validate
 test-slow: ## make test, slow unit tests included (fresh solve_ivp reference, ~+4 min)
 	$(MAKE) test UNIT_MARKS="slow or not slow"
 
-golden: $(STAMP) ## Recompute the committed reference speeds tests/data/reference_speeds.json (~2.5 min)
+golden: $(STAMP) ## Recompute the committed reference speeds tests/data/reference_speeds.json (~8 min: 14 points x 8 drive-start members)
 	$(BIN)/python tools/reference_golden.py
 
 bench: $(STAMP) ## Run the benchmarks (benchmarks/bench.py; last line "bench: key=value ...", also build/bench.csv)

@@ -1,7 +1,7 @@
 # conda alternative to `make venv`:
 #   conda env create -f environment.yml && conda activate hexswarm
-# The dependencies come from pyproject.toml (the one list): conda provides Python and pip, and pip
-# installs the project with its extras.
+# The versions come from requirements.lock (exact pins, made by `make lock` from pyproject.toml's
+# ranges): conda provides Python and pip, pip installs the locked versions and then the project.
 name: hexswarm
 channels:
   - conda-forge
@@ -9,4 +9,5 @@ dependencies:
   - python=3.11
   - pip
   - pip:
-      - -e ".[dev]"
+      - -r requirements.lock
+      - -e .

@@ -624,6 +624,9 @@ def main(argv=None) -> int:
     table = run_simulator(cache_dir=args.cache_dir)
     table.to_csv(out / "fig10_simulator.csv", index=False, float_format="%.10g")
     (out / "fig10_simulator_digest.txt").write_text(simulator_digest() + "\n" + feature_stamp() + "\n")
+    from .reproducibility import write_fingerprint
+
+    write_fingerprint(out / "fig10_simulator.env.json")
     print(f"wrote {out / 'fig10_simulator.csv'} ({len(table)} rows)")
     return 0
 

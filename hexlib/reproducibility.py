@@ -35,6 +35,22 @@ CHECK_MEMBERS = 32
 BIT_FIELDS = ("python", "numpy", "scipy", "numba", "llvmlite", "blas", "cpu_model", "numba_cpu", "isa_level", "machine")
 
 LOCK_FILE = Path(__file__).resolve().parents[1] / "requirements.lock"
+REGISTRATION_FILE = Path(__file__).resolve().parents[1] / "data" / "reproducibility.toml"
+
+
+def registration(path: Path | str = REGISTRATION_FILE) -> dict:
+    """The registered reproducibility rules (``data/reproducibility.toml``)."""
+    import tomllib
+
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path} not found: it ships with the repository; restore it with "
+                                "`git checkout -- data/reproducibility.toml`") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{path} is not valid TOML: {e}") from None
 
 
 def _isa_level(flags: set[str], machine: str) -> str:

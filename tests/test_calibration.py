@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 
 import hexlib.calibration as cal
+from hexlib.reproducibility import environment_fingerprint
 from hexlib.sweep import DEFAULT_BASE_SEED, cell_rng
 
 
@@ -67,11 +68,17 @@ def test_level_cell_is_seeded_and_rechecks(tmp_path):
     assert list(a["iteration"]) == [0, 1, 2] and np.all(np.isfinite(a["mean_speed_mm_s"]))
     stored = a.assign(seed=1, **cfg)
     stored.to_csv(tmp_path / "r.csv", index=False)
-    assert cal.recheck_run(pd.read_csv(tmp_path / "r.csv"), seed=1, **cfg)
-    tampered = pd.read_csv(tmp_path / "r.csv")
-    tampered.loc[1, "mean_speed_mm_s"] *= 1.0000001
-    with pytest.raises(AssertionError):
-        cal.recheck_run(tampered, seed=1, **cfg)
+    back = pd.read_csv(tmp_path / "r.csv")
+    here = environment_fingerprint()
+    same = cal.recheck_run(back, seed=1, **cfg, stored_fingerprint=here)
+    assert [x.rule for x in same] == ["bit-identical"] * 4 and all(x.n_compared == 3 for x in same)
+    elsewhere = cal.recheck_run(back, seed=1, **cfg, stored_fingerprint=None, n_members=3)
+    assert [x.rule for x in elsewhere] == ["statistical"] * 4
+    tampered = back.assign(mean_speed_mm_s=np.nextafter(back["mean_speed_mm_s"].to_numpy(), 0))
+    with pytest.raises(AssertionError, match="3 values compared bit for bit"):
+        cal.recheck_run(tampered, seed=1, **cfg, stored_fingerprint=here)
+    with pytest.raises(AssertionError, match="outside"):
+        cal.recheck_run(back.assign(mean_speed_mm_s=back["mean_speed_mm_s"] + 0.5), seed=1, **cfg, n_members=3)
 
 
 def test_stale_or_missing_tables_are_refused(tmp_path):

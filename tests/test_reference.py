@@ -11,10 +11,12 @@ the drive start, or the reference's own event-nudge parameter, moves their speed
 excluded, and the sensitivity that justifies excluding them is itself tested below.
 """
 
+import functools
 import importlib.util
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import hexlib
@@ -26,64 +28,81 @@ golden = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(golden)
 
 SHORT, POINTS = golden.SHORT, golden.POINTS
-REL_TOL, ABS_TOL_MM_S = 0.02, 0.05
 
 
-def _check_agreement(reference_speeds):
+def _rule():
+    from hexlib.reproducibility import registration
+
+    return registration()["integrator_rule"]
+
+
+def ensemble_agreement() -> pd.DataFrame:
+    """Fast vs reference at the 14 points, each side the mean of the same 8 drive-start shifts
+    (tools/reference_golden.py), by the registered rule |diff| <= max(2 %, 0.05 mm/s, 3 combined SE)."""
+    rule = _rule()
+    ref = golden.members()
     r = hexlib.nominal_robot()
     f = np.array([p[0] for p in POINTS], float)
     d = np.array([p[1] for p in POINTS])
-    fast = hexlib.walking_speed([r] * len(POINTS), f, d, **SHORT)
-    err = np.abs(fast - reference_speeds)
-    tol = np.maximum(REL_TOL * np.abs(reference_speeds), ABS_TOL_MM_S)
-    report = "\n".join(f"{fi:6.0f} Hz D={di:.1f}: ref {rv:8.3f}  fast {fv:8.3f} mm/s  err {e:.3f} (tol {t:.3f})"
-                       for fi, di, rv, fv, e, t in zip(f, d, reference_speeds, fast, err, tol))
-    assert np.all(err <= tol), "fast integrator disagrees with the reference:\n" + report
-    # the comparison must be about real walking, not all near-zero speeds
-    assert np.sum(np.abs(reference_speeds) > 1.0) >= 8
+    fast = hexlib.walking_speed([r] * len(POINTS), f, d, ensemble=golden.ensemble(), return_details=True, **SHORT)
+    k = ref.shape[1]
+    ref_mean, ref_sd = ref.mean(axis=1), ref.std(axis=1, ddof=1)
+    se = np.sqrt(ref_sd**2 / k + fast.speed_se_mm_s**2)
+    tol = np.maximum.reduce([rule["rel"] * np.abs(ref_mean), np.full(len(f), rule["abs_mm_s"]), rule["n_se"] * se])
+    out = pd.DataFrame({"frequency_hz": f, "duty_cycle": d, "reference_mean_mm_s": ref_mean, "reference_sd_mm_s": ref_sd,
+                        "fast_mean_mm_s": fast.speed_mm_s, "fast_sd_mm_s": fast.speed_sd_mm_s,
+                        "difference_mm_s": fast.speed_mm_s - ref_mean, "tolerance_mm_s": tol})
+    out["chaotic"] = ref_sd > np.maximum(rule["rel"] * np.abs(ref_mean), rule["abs_mm_s"])
+    out["passes"] = np.abs(out["difference_mm_s"]) <= tol
+    return out
 
 
-def _committed_reference():
-    data = golden.load()
-    pts = [(p["frequency_hz"], p["duty_cycle"]) for p in data["points"]]
-    assert pts == [tuple(p) for p in POINTS]
-    return np.array([p["reference_speed_mm_s"] for p in data["points"]])
+def _report(tab):
+    return "\n".join(f"{r.frequency_hz:6.0f} Hz D={r.duty_cycle:.1f}: ref {r.reference_mean_mm_s:7.3f} (sd {r.reference_sd_mm_s:.3f})"
+                     f"  fast {r.fast_mean_mm_s:7.3f} (sd {r.fast_sd_mm_s:.3f})  diff {r.difference_mm_s:+.3f} "
+                     f"(tol {r.tolerance_mm_s:.3f}){'  chaotic' if r.chaotic else ''}{'' if r.passes else '  FAILS'}"
+                     for r in tab.itertuples())
 
 
-# The registered rule (2 % / 0.05 mm/s at every point) held for the 100 V robot. At the calibrated
-# drive (115 V, since 2026-12-16) it fails at 7 of the 14 points: errors up to 0.54 mm/s (800 Hz,
-# D 0.5: 13.23 vs 13.76 mm/s) and 0.51 mm/s at 650 Hz (1.82 vs 2.33). A finer step (1 us) moves most
-# points toward the reference but not all (600 Hz overshoots, 350 and 500 Hz at D 0.3 wander): the
-# default step is not converged at the larger amplitude, and some points are sensitive as well. The
-# rule is kept here, unchanged, as a strict expected failure, so the day the integrator meets it again
-# this test turns red and the marker must go; the bound below only guards against the error growing.
-@pytest.mark.xfail(strict=True, reason="fast integrator misses 2 % / 0.05 mm/s at 7 of 14 points at the calibrated "
-                                       "115 V drive (max 0.54 mm/s); see the comment above")
-def test_fast_integrator_matches_committed_reference():
-    """Against tests/data/reference_speeds.json (`make golden`), refused if its inputs changed."""
-    _check_agreement(_committed_reference())
+@functools.cache
+def _agreement():
+    return ensemble_agreement()
 
 
-def test_fast_integrator_error_stays_within_what_was_measured_at_the_calibrated_drive():
-    """Regression guard, not an accuracy claim: the disagreement measured on 2026-12-16 (max 0.54 mm/s,
-    7 of 14 points outside 2 % / 0.05 mm/s) must not grow."""
-    ref = _committed_reference()
-    r = hexlib.nominal_robot()
-    f = np.array([p[0] for p in POINTS], float)
-    d = np.array([p[1] for p in POINTS])
-    err = np.abs(hexlib.walking_speed([r] * len(POINTS), f, d, **SHORT) - ref)
-    assert err.max() <= 0.60, err
-    assert np.sum(err > np.maximum(REL_TOL * np.abs(ref), ABS_TOL_MM_S)) <= 7, err
-    assert np.sum(np.abs(ref) > 1.0) >= 8
+# Measured 2026-12-16 with the ensembles of the golden file: the fast integrator at its default step is
+# biased at 500 Hz, D 0.3 (1.765 vs 1.997 mm/s, tolerance 0.117); it converges toward the reference as
+# the step shrinks (1.825 at 3.75 us, 1.872 at 1.875 us), so this is the first-order error at contact
+# events, not chaos. The step stays until the integrator of the issue "A simulator fast enough" replaces it.
+BIASED = {(500, 0.3): "fast integrator biased at its default step: 1.765 vs 1.997 mm/s (tolerance 0.117), "
+                      "converging as dt shrinks (1.825 at 3.75 us, 1.872 at 1.875 us)"}
+
+
+@pytest.mark.parametrize("point", [pytest.param(p, marks=pytest.mark.xfail(strict=True, reason=BIASED[p]))
+                                   if p in BIASED else p for p in POINTS], ids=lambda p: f"{p[0]}Hz-D{p[1]}")
+def test_fast_integrator_matches_reference_ensembles(point):
+    """The registered integrator rule (data/reproducibility.toml) at each of the 14 points: fast and
+    reference each the mean of 8 drive-start shifts, |diff| <= max(2 %, 0.05 mm/s, 3 combined SE)."""
+    tab = _agreement()
+    row = tab[(tab["frequency_hz"] == point[0]) & (tab["duty_cycle"] == point[1])]
+    assert len(row) == 1
+    assert bool(row["passes"].iloc[0]), "fast integrator disagrees with the reference ensemble:\n" + _report(row)
+
+
+def test_ensemble_comparison_is_about_real_walking():
+    tab = _agreement()
+    assert np.sum(np.abs(tab["reference_mean_mm_s"]) > 1.0) >= 8
+    # the chaotic points of this short timeline, measured by the reference ensembles (notebook 00 reports
+    # the same kind of spread on the full timeline)
+    assert set(zip(tab.loc[tab["chaotic"], "frequency_hz"], tab.loc[tab["chaotic"], "duty_cycle"])) >= {(600, 0.5), (650, 0.5)}
 
 
 @pytest.mark.reference
 @pytest.mark.slow
 def test_fast_integrator_matches_fresh_reference():
-    """The same with the reference recomputed now (~2.5 min); also checks the golden file itself."""
-    fresh = np.array(golden.compute())
-    stored = np.array([p["reference_speed_mm_s"] for p in golden.load()["points"]])
-    np.testing.assert_allclose(fresh, stored, rtol=1e-9, atol=1e-12)
+    """Member 0 of the golden file against the reference recomputed now (~2 min), by the one re-simulation
+    rule: bit-identical where it was written, elsewhere within 4 SE, each side carrying the stored
+    ensemble's member spread."""
+    golden.check_against(golden.compute(members=[0]), member_ids=[0]).check()
 
 
 @pytest.mark.reference

@@ -152,3 +152,31 @@ def test_recheck_in_the_building_environment_is_bit_for_bit():
     # unknown environment: the statistical rule with a fresh ensemble, which a 1-ulp change passes
     (stat,) = recheck_trials(tampered, r, f, d, stored_fingerprint=None, what="t", ensemble=Ensemble.full(4))
     assert stat.rule == "statistical" and stat.passed and stat.n_compared == 3
+
+
+def test_code_follows_the_registered_rule():
+    from hexlib import reproducibility as R
+
+    reg = R.registration()["resimulation"]
+    assert reg["abs_floor_mm_s"] == R.ABS_FLOOR_MM_S and reg["n_se"] == R.N_SE
+    assert hexlib.Ensemble().agree_mm_s == R.registration()["ensemble_choice"]["agree_mm_s"]
+
+
+def test_coverage_study_small():
+    from hexlib.book.model_analysis import ensemble_coverage
+
+    nodes, summary, chosen = ensemble_coverage(("d1.0",), n_random=3, n_best=1, rng=np.random.default_rng(0), n_members=8)
+    assert len(nodes) == 4 and set(summary["candidate"]) == {"first 2, size 8", "first 3, size 8"}
+    assert summary["member_coverage"].between(0, 1).all() and summary["members_per_trial"].between(2, 8).all()
+    assert chosen["size"] == 8 and chosen["verdict"]
+
+
+def test_bit_identical_across_processes():
+    """One environment: a fresh interpreter gives the same bits (speeds as hex floats)."""
+    code = ("import numpy as np, hexlib; r = hexlib.sample_swarm(3, np.random.default_rng(11)); "
+            "v = hexlib.walking_speed(r, [260.0, 610.0, 990.0], [0.3, 0.5, 0.7], transient_s=0.05, window_s=0.05); "
+            "print(' '.join(float(x).hex() for x in v))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    here = hexlib.walking_speed(hexlib.sample_swarm(3, np.random.default_rng(11)), [260.0, 610.0, 990.0],
+                                [0.3, 0.5, 0.7], transient_s=0.05, window_s=0.05)
+    assert out == [float(x).hex() for x in here]

@@ -21,6 +21,7 @@ RES = ROOT / "data" / "results"
 README = ROOT / "README.md"
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 F_START, F_END = "<!-- findings:start -->", "<!-- findings:end -->"
+R_START, R_END = "<!-- repro:start -->", "<!-- repro:end -->"
 CHECK_ONLY = False
 PSO, CPSO = paper_values.value("fig10.pso_mean_mm_s"), paper_values.value("fig10.cpso_mean_mm_s")
 
@@ -297,6 +298,28 @@ def render_findings() -> str:
     return "\n".join(lines)
 
 
+def render_reproducibility() -> str:
+    """The chaos figures of notebook 00 (i): how far one trial moves under last-bit perturbations."""
+    cov = _csv("00_ensemble_coverage.csv")
+    lines = [R_START]
+    if cov is not None:
+        allr = cov[cov["nodes"] == "all"].sort_values("members_per_trial")
+        one = cov[(cov["nodes"] != "all")].drop_duplicates("nodes")
+        lines.append("")
+        for _, r in one.iterrows():
+            lines.append(f"* {r['nodes']} atlas nodes ({r['n_nodes']}): the speed of one trial has a median SD of "
+                         f"{r['median_sd_all_members_mm_s']:.3f} mm/s over 32 members; above 0.05 mm/s at "
+                         f"{r['frac_sd_all_above_0_05']:.0%} of the nodes, above 0.1 at {r['frac_sd_all_above_0_1']:.0%}, "
+                         f"largest {r['max_sd_all_members_mm_s']:.2f} mm/s;")
+        best = allr.iloc[0]
+        lines.append(f"* the adaptive ensemble ({best['candidate']}) costs {best['members_per_trial']:.1f} trials per "
+                     f"measured speed and covers {best['member_coverage']:.0%} of independent members within "
+                     f"±2 predicted SD (notebook 00, section i; all candidates in `data/results/00_ensemble_coverage.csv`).")
+        lines.append("")
+    lines.append(R_END)
+    return "\n".join(lines)
+
+
 def _replace_block(text, start, end, block):
     if start not in text or end not in text:
         raise SystemExit(f"README.md has no {start} ... {end} block")
@@ -314,6 +337,7 @@ def main():
     text = README.read_text()
     new = _replace_block(text, START, END, render())
     new = _replace_block(new, F_START, F_END, render_findings())
+    new = _replace_block(new, R_START, R_END, render_reproducibility())
     if args.check:
         if new != text:
             print("README results block is out of date: run `python tools/results_tables.py`", file=sys.stderr)

@@ -420,3 +420,114 @@ def window_comparison(robots, frequency_hz, duty_cycle, *, adaptive: SimSettings
     out["full_cycles"] = full["n_cycles"].to_numpy()
     out["adaptive_cycles"] = short["n_cycles"].to_numpy()
     return out, {"full_s": t_full, "adaptive_s": t_short}
+
+
+# ---------------------------------------------------------------------------- trial uncertainty
+def _registered_choice() -> dict:
+    from ..reproducibility import registration
+
+    return registration()["ensemble_choice"]
+
+
+def coverage_nodes(pools, n_random: int, n_best: int, rng: np.random.Generator) -> pd.DataFrame:
+    """The study's nodes: ``n_random`` random valid atlas nodes of every pool, and the atlas-best node
+    of ``n_best`` random robots of every pool (where the optimisers end)."""
+    from ..atlas import load_atlas
+
+    rows = []
+    for pool in pools:
+        a = load_atlas(pool)
+        r = rng.choice(a.valid_robots, n_random)
+        fi = rng.integers(0, a.frequency_hz.size, n_random)
+        di = rng.integers(0, a.duty_cycle.size, n_random)
+        rows += [dict(pool=pool, node="random", robot=int(i), fi=int(f), di=int(d)) for i, f, d in zip(r, fi, di)]
+        for i in rng.choice(a.valid_robots, n_best, replace=False):
+            fi, di = np.unravel_index(int(np.argmax(a.speed_mm_s[i])), a.speed_mm_s[i].shape)
+            rows.append(dict(pool=pool, node="atlas best", robot=int(i), fi=int(fi), di=int(di)))
+    out = pd.DataFrame(rows)
+    atl = {p: load_atlas(p) for p in pools}
+    out["frequency_hz"] = [atl[p].frequency_hz[f] for p, f in zip(out["pool"], out["fi"])]
+    out["duty_cycle"] = [atl[p].duty_cycle[d] for p, d in zip(out["pool"], out["di"])]
+    out["atlas_mm_s"] = [atl[p].speed_mm_s[i, f, d] for p, i, f, d in zip(out["pool"], out["robot"], out["fi"], out["di"])]
+    return out
+
+
+def _adaptive(members: np.ndarray, first: int, size: int, agree_mm_s: float):
+    """The adaptive rule applied to fully computed members [node, k]: mean, SD, SE and members used."""
+    m = members[:, :size]
+    head = m[:, :first]
+    wide = head.max(axis=1) - head.min(axis=1) > agree_mm_s
+    used = np.where(wide, size, first)
+    mask = np.arange(size)[None, :] < used[:, None]
+    x = np.where(mask, m, np.nan)
+    mean = np.nanmean(x, axis=1)
+    sd = np.nanstd(x, axis=1, ddof=1)
+    return mean, sd, sd / np.sqrt(used), used
+
+
+def ensemble_coverage(pools=("d0.5", "d1.0", "d2.0", "d1.0-uncal"), n_random: int = 80, n_best: int = 15, *,
+                      rng: np.random.Generator, n_members: int = 16, reference_offset: int = 1000):
+    """How well an adaptive perturbation ensemble measures a trial's uncertainty (notebook 00).
+
+    At every node of :func:`coverage_nodes`, ``n_members`` dt-perturbation members (offset 0) and an
+    independent set of ``n_members`` (offset ``reference_offset``) are simulated; every candidate rule
+    of ``data/reproducibility.toml`` is applied to both sets.  Per candidate: mean members per trial
+    (the cost), member coverage (independent members within +-2 predicted single-trial SD
+    sqrt(SD^2 + SE^2) of the estimate), the re-simulation rule's false-alarm rate between the two
+    independent estimates (max(0.01 mm/s, 4 combined SE)), and the same rule for the committed atlas
+    value (one realisation from the machine that built the atlases) against the estimate.  Returns
+    (nodes with members, summary per candidate and node kind, the chosen candidate by the registered rule).
+    """
+    from ..atlas import pool_robots
+    from ..model.sim import Ensemble
+
+    spec = _registered_choice()
+    nodes = coverage_nodes(pools, n_random, n_best, rng)
+    robots = {p: pool_robots(p) for p in pools}
+    rob = [robots[p][i] for p, i in zip(nodes["pool"], nodes["robot"])]
+    f, d = nodes["frequency_hz"].to_numpy(), nodes["duty_cycle"].to_numpy()
+    a = walking_speed(rob, f, d, ensemble=Ensemble.full(n_members), return_details=True).member_speed_mm_s
+    b = walking_speed(rob, f, d, ensemble=Ensemble.full(n_members, offset=reference_offset),
+                      return_details=True).member_speed_mm_s
+    sd_all = np.concatenate([a, b], axis=1).std(axis=1, ddof=1)
+    nodes["member_sd_mm_s"] = sd_all
+    nodes["reference_sd_mm_s"] = b.std(axis=1, ddof=1)
+    rows = []
+    atlas_v = nodes["atlas_mm_s"].to_numpy()
+    for first, size in spec["candidates"]:
+        if size > n_members:
+            continue
+        m1, sd1, se1, used = _adaptive(a, first, size, spec["agree_mm_s"])
+        m2, sd2, se2, _ = _adaptive(b, first, size, spec["agree_mm_s"])
+        pred = np.sqrt(sd1**2 + se1**2)
+        within = np.abs(b - m1[:, None]) <= 2.0 * pred[:, None]
+        alarm = np.abs(m1 - m2) > np.maximum(0.01, 4.0 * np.sqrt(se1**2 + se2**2))
+        atlas_out = np.abs(atlas_v - m1) > np.maximum(0.01, 4.0 * pred)
+        tag = f"first {first}, size {size}"
+        nodes[f"speed_mm_s [{tag}]"], nodes[f"se_mm_s [{tag}]"], nodes[f"members [{tag}]"] = m1, se1, used
+        for kind, sel in (("all", np.ones(len(nodes), bool)), ("random", nodes["node"].eq("random").to_numpy()),
+                          ("atlas best", nodes["node"].eq("atlas best").to_numpy())):
+            rows.append(dict(candidate=tag, first=first, size=size, nodes=kind, n_nodes=int(sel.sum()),
+                             members_per_trial=float(used[sel].mean()),
+                             median_sd_mm_s=float(np.median(sd1[sel])), frac_sd_above_0_05=float(np.mean(sd1[sel] > 0.05)),
+                             member_coverage=float(within[sel].mean()), rule_false_alarm=float(alarm[sel].mean()),
+                             atlas_outside_rule=float(atlas_out[sel].mean()),
+                             # the chaos of the nodes themselves, from all members of both sets
+                             median_sd_all_members_mm_s=float(np.median(sd_all[sel])),
+                             frac_sd_all_above_0_05=float(np.mean(sd_all[sel] > 0.05)),
+                             frac_sd_all_above_0_1=float(np.mean(sd_all[sel] > 0.1)),
+                             max_sd_all_members_mm_s=float(np.max(sd_all[sel]))))
+    summary = pd.DataFrame(rows)
+    allnodes = summary[summary["nodes"] == "all"]
+    ok = allnodes[(allnodes["member_coverage"] >= spec["min_member_coverage"])
+                  & (allnodes["rule_false_alarm"] <= spec["max_rule_false_alarm"])]
+    if len(ok):
+        pick = ok.sort_values(["members_per_trial", "size"]).iloc[0]
+        verdict = "meets both registered bounds"
+    else:
+        pick = allnodes.sort_values("member_coverage", ascending=False).iloc[0]
+        verdict = "misses the registered bounds (best member coverage shown)"
+    chosen = dict(first=int(pick["first"]), size=int(pick["size"]), members_per_trial=float(pick["members_per_trial"]),
+                  member_coverage=float(pick["member_coverage"]), rule_false_alarm=float(pick["rule_false_alarm"]),
+                  verdict=verdict)
+    return nodes, summary, chosen

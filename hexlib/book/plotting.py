@@ -637,3 +637,35 @@ def plot_window_comparison(win):
     ax1.legend(fontsize="small")
     fig.tight_layout()
     return fig
+
+
+__all__ += ["plot_ensemble_coverage"]
+
+
+def plot_ensemble_coverage(nodes, summary):
+    """Trial uncertainty (notebook 00 i): (a) member SD of every node against its speed, by node kind;
+    (b) member coverage and cost of every candidate ensemble rule. Returns the figure."""
+    import matplotlib.pyplot as plt
+
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.6))
+    for (kind, g), marker in zip(nodes.groupby("node"), ("o", "^")):
+        ax0.scatter(g["atlas_mm_s"], np.maximum(g["member_sd_mm_s"], 1e-6), s=12, marker=marker, alpha=0.7,
+                    label=f"{kind} ({len(g)})")
+    ax0.axhline(0.01, color="0.4", ls="--", lw=0.8, label="0.01 mm/s floor of the rule")
+    ax0.set_yscale("log")
+    ax0.set_xlabel("committed atlas speed (mm/s)")
+    ax0.set_ylabel("member SD of one trial (mm/s)")
+    ax0.set_title("(a) spread of one trial under 1e-12 step perturbations", fontsize="medium")
+    ax0.legend(fontsize="small")
+    allrows = summary[summary["nodes"] == "all"]
+    x = np.arange(len(allrows))
+    ax1.bar(x - 0.2, allrows["member_coverage"], 0.4, label="member coverage (target 0.95)", color="C0")
+    ax1.bar(x + 0.2, 1 - allrows["rule_false_alarm"], 0.4, label="1 - rule false alarm", color="C2")
+    ax1.axhline(0.90, color="C0", ls=":", lw=1, label="registered minimum coverage 0.90")
+    ax1.set_xticks(x, [f"{c}\n{m:.1f} members/trial" for c, m in zip(allrows["candidate"], allrows["members_per_trial"])],
+                   fontsize="small")
+    ax1.set_ylim(0.5, 1.02)
+    ax1.set_title("(b) candidate adaptive ensembles, all nodes", fontsize="medium")
+    ax1.legend(fontsize="small", loc="lower right")
+    fig.tight_layout()
+    return fig

@@ -8,7 +8,7 @@ import pandas as pd
 from .._validation import check_generator
 from ..params import LEG_NAMES
 
-__all__ = ["foot_phase_samples", "paired_runs", "mean_speed_table"]
+__all__ = ["foot_phase_samples", "paired_runs", "mean_speed_table", "single_run_reading"]
 
 
 def foot_phase_samples(traj, robot, measure: str = "z", window_only: bool = True) -> pd.DataFrame:
@@ -70,3 +70,36 @@ def mean_speed_table(results: dict) -> pd.DataFrame:
     out = pd.DataFrame(cols)
     out.index.name = "iteration"
     return out.reset_index()
+
+
+def _pct(x) -> str:
+    return f"{x:+.1f} %"
+
+
+def single_run_reading(ms: pd.DataFrame, report_iter: int, steady: tuple, frac_cpso_higher_best: float,
+                       median_best_diff_mm_s: float) -> str:
+    """The reading of notebook 06's one paired PSO/CPSO run, written from its numbers (so it stays true
+    when the run is repeated on another machine, where a chaotic simulator moves every number).
+
+    ``ms``: :func:`mean_speed_table`; ``steady``: (PSO, CPSO) iterations to the steady state."""
+    pm, cm = ms["pso_mean_speed_mm_s"].to_numpy(), ms["cpso_mean_speed_mm_s"].to_numpy()
+    pb, cb = ms["pso_mean_best_speed_mm_s"].to_numpy(), ms["cpso_mean_best_speed_mm_s"].to_numpy()
+    r, last = min(report_iter, len(pm) - 1), len(pm) - 1
+    ahead = cm > pm
+    lead = ("CPSO" if ahead[last] else "PSO")
+    changes = int(np.sum(ahead[1:] != ahead[:-1]))
+    d_r, d_end = 100 * (cm[r] - pm[r]) / pm[r], 100 * (cm[last] - pm[last]) / pm[last]
+    first_cross = int(np.argmax(ahead != ahead[0])) if changes else None
+    order = (f"{'CPSO' if ahead[0] else 'PSO'} is ahead at the start"
+             + (f" and the lead first changes at iteration {first_cross}; the order of the two mean curves changes "
+                f"{changes} times in {last + 1} iterations" if changes else " and stays ahead at every iteration"))
+    return (
+        f"Mean speed of this one run (one swarm, one seed): both start from {pm[0]:.2f} mm/s; {order}. "
+        f"At iteration {r}: PSO {pm[r]:.2f}, CPSO {cm[r]:.2f} mm/s (CPSO {_pct(d_r)}). At iteration {last}: PSO "
+        f"{pm[last]:.2f}, CPSO {cm[last]:.2f} mm/s (CPSO {_pct(d_end)}), so {lead} ends ahead in this run. "
+        f"Mean personal bests at the end: PSO {pb[last]:.2f}, CPSO {cb[last]:.2f} mm/s "
+        f"({_pct(100 * (cb[last] - pb[last]) / pb[last])}). CPSO gives the higher personal best for "
+        f"{frac_cpso_higher_best:.0%} of the robots (median paired difference {median_best_diff_mm_s:+.2f} mm/s). "
+        f"The 5 % steady-state criterion gives iteration {steady[0]} for PSO and {steady[1]} for CPSO; at iteration "
+        f"{r} PSO is at {pm[r] / pm[last]:.0%} of its final mean and CPSO at {cm[r] / cm[last]:.0%}."
+    )

@@ -15,7 +15,7 @@ from .._validation import check_real_number, param_array
 from ..params import LEG_NAMES, Robot
 from . import fast
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, pack
-from .equations import F_FX, F_FY, F_FZ, F_GAP, F_PX, F_PY, F_PZ, N_FOOT_OUT, N_STATE, P_DT
+from .equations import F_FX, F_FY, F_FZ, F_GAP, F_PX, F_PY, F_PZ, N_FOOT_OUT, N_STATE, P_DT, P_TON
 
 DUTY_MIN, DUTY_MAX = 0.0, 1.0
 #: largest accepted time step: the dt study of notebook 00 goes up to 2e-5 s, where speeds already
@@ -227,8 +227,17 @@ class Ensemble:
     agree_mm_s: float = 0.005
     agree_rel: float = 0.0
     offset: int = 0
+    #: "dt": member k integrates with dt * (1 + k * ENSEMBLE_DT_STEP) (a last-bit perturbation, as another
+    #: machine makes); "drive_start": member k starts the drive k * drive_shift_s later (settle_s longer),
+    #: a perturbation of the drive's phase against the settled robot that samples the observable's
+    #: spread within a short window, where a last-bit change has not yet grown (notebook 00)
+    kind: str = "dt"
+    drive_shift_s: float = 5e-5
 
     def __post_init__(self):
+        if self.kind not in ("dt", "drive_start"):
+            raise ValueError(f"Ensemble kind={self.kind!r}: valid values are 'dt', 'drive_start'")
+        check_real_number("drive_shift_s", self.drive_shift_s, 1e-7, 1e-2, "s")
         for name, lo, hi in (("size", 2, 256), ("first", 2, 256), ("offset", 0, 10_000)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
@@ -239,9 +248,9 @@ class Ensemble:
         check_real_number("agree_rel", self.agree_rel, 0.0, 1.0)
 
     @classmethod
-    def full(cls, size: int = 8, offset: int = 0) -> Ensemble:
+    def full(cls, size: int = 8, offset: int = 0, **kw) -> Ensemble:
         """Every trial runs all ``size`` members (no adaptive stop)."""
-        return cls(size=size, first=size, offset=offset)
+        return cls(size=size, first=size, offset=offset, **kw)
 
 
 def as_ensemble(ensemble) -> Ensemble | None:
@@ -293,14 +302,28 @@ def _details(out, fsum, fsq, fcnt, freq, duty, dt, s: SimSettings) -> SpeedDetai
     )
 
 
-def _members(robots, freq, duty, packed, s, want_phase, rows, ks):
-    """Members ``ks`` (one per entry) of the robots ``rows``: perturbed step, one batch, checked."""
+def _members(robots, freq, duty, packed, s, want_phase, rows, ks, kind="dt", drive_shift_s=0.0):
+    """Members ``ks`` (one per entry) of the robots ``rows``: perturbed trials, checked."""
     P, LEG, TER, Y0, dt = packed
+    rows, ks = np.asarray(rows, dtype=np.int64), np.asarray(ks, dtype=np.int64)
     P2 = P[rows].copy()
-    scale = 1.0 + np.asarray(ks, float) * ENSEMBLE_DT_STEP
-    P2[:, P_DT] = P2[:, P_DT] * scale
-    dt2 = P2[:, P_DT].copy()
-    raw = _run_rows(P2, LEG[rows], TER[rows], Y0[rows], dt2, freq[rows], s, want_phase)
+    if kind == "dt":
+        P2[:, P_DT] = P2[:, P_DT] * (1.0 + ks * ENSEMBLE_DT_STEP)
+        dt2 = P2[:, P_DT].copy()
+        raw = _run_rows(P2, LEG[rows], TER[rows], Y0[rows], dt2, freq[rows], s, want_phase)
+    else:  # the drive start moves, so the timeline does too: one batch per member index
+        dt2 = P2[:, P_DT].copy()
+        n = rows.size
+        raw = (np.zeros((n, fast.N_OUT)), np.zeros((n, s.n_phase, 6, fast.N_MEAS)),
+               np.zeros((n, s.n_phase, 6, fast.N_MEAS)), np.zeros((n, s.n_phase)))
+        for k in np.unique(ks):
+            sel = np.flatnonzero(ks == k)
+            s_k = replace(s, settle_s=s.settle_s + float(k) * drive_shift_s)
+            Pk = P2[sel].copy()
+            Pk[:, P_TON] = s_k.settle_s
+            part = _run_rows(Pk, LEG[rows[sel]], TER[rows[sel]], Y0[rows[sel]], dt2[sel], freq[rows[sel]], s_k, want_phase)
+            for whole, got in zip(raw, part):
+                whole[sel] = got
     _check_finite([robots[i] for i in rows], freq[rows], duty[rows], raw[0])
     return raw, dt2
 
@@ -316,7 +339,7 @@ def _ensemble_details(robots, freq, duty, packed, s, ens: Ensemble, want_phase) 
             break
         rows = np.array([r for r, _ in todo], dtype=np.int64)
         (out, fsum, fsq, fcnt), dt2 = _members(robots, freq, duty, packed, s, want_phase, rows,
-                                               [ks[j] for _, j in todo])
+                                               [ks[j] for _, j in todo], ens.kind, ens.drive_shift_s)
         d = _details(out, fsum, fsq, fcnt, freq[rows], duty[rows], dt2, s)
         for i, (r, j) in enumerate(todo):
             member[r, j] = d.speed_mm_s[i]
