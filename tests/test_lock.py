@@ -23,7 +23,7 @@ def _pins() -> dict[str, str]:
 def test_lock_pins_every_dependency_within_its_range():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     reqs = list(project["dependencies"])
-    for extra, items in project["optional-dependencies"].items():
+    for items in project["optional-dependencies"].values():
         reqs += [r for r in items if not r.startswith("hexlib[")]
     pins = _pins()
     for text in reqs:

@@ -84,6 +84,17 @@ def _results_html() -> tuple[str, str]:
     return md(rt.render(), rt.START, rt.END), md(rt.render_findings(), rt.F_START, rt.F_END)
 
 
+def _reproduction_html() -> str:
+    """The head of build/reproduction.md (tools/reproduction_report.py), or how to make it."""
+    import mistune
+
+    path = ROOT / "build" / "reproduction.md"
+    if not path.exists():
+        return "<p>No reproduction report yet: <code>make reproduce</code> writes build/reproduction.md.</p>"
+    text = path.read_text().split("## Tables", 1)[0].replace("# Reproduction report", "", 1)
+    return mistune.html(text) + '<p><a href="../reproduction.md">The full report (every table and verdict)</a></p>'
+
+
 CSS = """
 body { font-family: system-ui, sans-serif; max-width: 72em; margin: 1.5em auto; padding: 0 1em; color: #222; }
 h1 { margin-bottom: 0.2em; } .meta { color: #555; font-size: 0.9em; }
@@ -128,6 +139,7 @@ def main(argv: list[str] | None = None) -> int:
                      f'<br><small>{html.escape(stem)}{"" if page.exists() else " (not executed: committed notebook)"}'
                      f"</small></div></div>")
     claims, findings = _results_html()
+    repro = _reproduction_html()
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     out.write_text(f"""<!DOCTYPE html>
 <html lang="en">
@@ -148,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
   {claims}
   <h2>Findings beyond the paper</h2>
   {findings}
+  <h2>Reproduction on this machine</h2>
+  {repro}
   <h2>Notebooks</h2>
   <div class="cards">
   {"".join(cards)}

@@ -7,6 +7,7 @@ phase statistics are measured over the following whole drive cycles covering at 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -103,11 +104,12 @@ class Timeline:
     m_min_end: np.ndarray
 
 
-def timeline(freq, dt, s: SimSettings) -> Timeline:
-    """Step counts and the measured window in units of drive phase samples (cycle * n_phase)."""
+def timeline(freq, dt, s: SimSettings, settle_s=None) -> Timeline:
+    """Step counts and the measured window in units of drive phase samples (cycle * n_phase).
+    ``settle_s``: per-row drive start (default ``s.settle_s``), for phase-shifted ensemble members."""
     k0 = np.ceil(s.transient_s * freq - 1e-9).astype(np.int64)  # first measured cycle start
     ncyc = np.maximum(np.ceil(s.window_s * freq - 1e-9).astype(np.int64), 2)
-    t_end = s.settle_s + (k0 + ncyc) / freq
+    t_end = (s.settle_s if settle_s is None else settle_s) + (k0 + ncyc) / freq
     n_steps = np.ceil(t_end / dt + 1e-9).astype(np.int64) + 1
     kmin = np.minimum(np.maximum(np.ceil(s.min_window_s * freq - 1e-9).astype(np.int64), 3), ncyc)
     return Timeline(dt, n_steps, k0 * s.n_phase, (k0 + ncyc) * s.n_phase, ncyc, (k0 + kmin) * s.n_phase)
@@ -207,19 +209,23 @@ def _adaptive_tolerances(s: SimSettings) -> tuple[float, float]:
 #: dt * (1 + k * 1e-12), a change ~1e4 times below the step's own accuracy and of the order of what
 #: another CPU's BLAS kernels do to the modal pre-computation (last bits)
 ENSEMBLE_DT_STEP = 1e-12
+#: phase step between "phase" ensemble members, in drive cycles: the golden-ratio conjugate, so that
+#: members 0..K-1 (and any other K consecutive members) spread evenly over one drive cycle
+PHASE_STEP = (math.sqrt(5.0) - 1.0) / 2.0
 
 
 @dataclass(frozen=True)
 class Ensemble:
-    """How a trial's uncertainty is measured: members that differ only by a perturbation of the time
-    step far below its accuracy (member k: dt * (1 + k * :data:`ENSEMBLE_DT_STEP`); member 0 is the
-    unperturbed trial).
+    """How a trial's uncertainty is measured: members that differ only in a perturbation far below any
+    physical tolerance (when the drive starts, which a steady-state speed should not depend on); member 0 is
+    the plain trial.  By default (``kind="phase"``) member k starts the
+    drive frac(k * 0.618...) drive periods later, so the members sample the drive's phase against the
+    settled robot evenly (see ``kind`` for the alternatives).
 
     Adaptive (``first < size``): every trial runs members ``offset .. offset + first - 1``; only where
     their speeds spread by more than ``max(agree_mm_s, agree_rel * |mean|)`` (max - min) are the
-    remaining members up to ``size`` run.  Most nodes are calm (median ensemble SD ~0.004 mm/s), so
-    the cost stays near ``first`` trials.  ``offset`` shifts the member indices: an ensemble with
-    ``offset=size`` is independent of the default one (notebook 00's coverage study uses it).
+    remaining members up to ``size`` run.  ``offset`` shifts the member indices: an ensemble with
+    ``offset=1000`` is another, independent set (notebook 00's coverage study uses it).
     """
 
     size: int = 8
@@ -227,16 +233,18 @@ class Ensemble:
     agree_mm_s: float = 0.005
     agree_rel: float = 0.0
     offset: int = 0
-    #: "dt": member k integrates with dt * (1 + k * ENSEMBLE_DT_STEP) (a last-bit perturbation, as another
-    #: machine makes); "drive_start": member k starts the drive k * drive_shift_s later (settle_s longer),
-    #: a perturbation of the drive's phase against the settled robot that samples the observable's
-    #: spread within a short window, where a last-bit change has not yet grown (notebook 00)
-    kind: str = "dt"
+    #: "phase" (default): member k starts the drive frac(k * PHASE_STEP) drive periods later (the robot
+    #: settles that much longer), so the members sample the drive's phase against the settled robot
+    #: evenly; "drive_start": member k starts it k * drive_shift_s later; "dt": member k integrates with
+    #: dt * (1 + k * ENSEMBLE_DT_STEP), a last-bit perturbation.  Notebook 00 (i) measured that
+    #: "dt" members are correlated (their spread depends on the size of the perturbation, which has not
+    #: grown to its full effect within the window): an independent set covers only ~0.6 of them
+    kind: str = "phase"
     drive_shift_s: float = 5e-5
 
     def __post_init__(self):
-        if self.kind not in ("dt", "drive_start"):
-            raise ValueError(f"Ensemble kind={self.kind!r}: valid values are 'dt', 'drive_start'")
+        if self.kind not in ("phase", "dt", "drive_start"):
+            raise ValueError(f"Ensemble kind={self.kind!r}: valid values are 'phase', 'dt', 'drive_start'")
         check_real_number("drive_shift_s", self.drive_shift_s, 1e-7, 1e-2, "s")
         for name, lo, hi in (("size", 2, 256), ("first", 2, 256), ("offset", 0, 10_000)):
             v = getattr(self, name)
@@ -266,10 +274,11 @@ def as_ensemble(ensemble) -> Ensemble | None:
     raise ValueError(f"ensemble={ensemble!r}: give None, True, an int K >= 2 or a hexlib.Ensemble")
 
 
-def _run_rows(P, LEG, TER, Y0, dt, freq, s: SimSettings, want_phase: bool):
-    """One fast-kernel batch over packed rows: raw outputs and phase sums."""
+def _run_rows(P, LEG, TER, Y0, dt, freq, s: SimSettings, want_phase: bool, settle_s=None):
+    """One fast-kernel batch over packed rows: raw outputs and phase sums (``settle_s``: per-row drive
+    start, already written into ``P``)."""
     n = P.shape[0]
-    tl = timeline(freq, dt, s)
+    tl = timeline(freq, dt, s, settle_s)
     out = np.zeros((n, fast.N_OUT))
     fsum = np.zeros((n, s.n_phase, 6, fast.N_MEAS))
     fsq = np.zeros_like(fsum)
@@ -311,19 +320,15 @@ def _members(robots, freq, duty, packed, s, want_phase, rows, ks, kind="dt", dri
         P2[:, P_DT] = P2[:, P_DT] * (1.0 + ks * ENSEMBLE_DT_STEP)
         dt2 = P2[:, P_DT].copy()
         raw = _run_rows(P2, LEG[rows], TER[rows], Y0[rows], dt2, freq[rows], s, want_phase)
-    else:  # the drive start moves, so the timeline does too: one batch per member index
+    else:  # the drive starts later (the robot settles longer); the timeline moves with it
         dt2 = P2[:, P_DT].copy()
-        n = rows.size
-        raw = (np.zeros((n, fast.N_OUT)), np.zeros((n, s.n_phase, 6, fast.N_MEAS)),
-               np.zeros((n, s.n_phase, 6, fast.N_MEAS)), np.zeros((n, s.n_phase)))
-        for k in np.unique(ks):
-            sel = np.flatnonzero(ks == k)
-            s_k = replace(s, settle_s=s.settle_s + float(k) * drive_shift_s)
-            Pk = P2[sel].copy()
-            Pk[:, P_TON] = s_k.settle_s
-            part = _run_rows(Pk, LEG[rows[sel]], TER[rows[sel]], Y0[rows[sel]], dt2[sel], freq[rows[sel]], s_k, want_phase)
-            for whole, got in zip(raw, part):
-                whole[sel] = got
+        if kind == "drive_start":
+            shift = ks * drive_shift_s
+        else:  # "phase": k golden-ratio steps around the drive cycle, so any run of members covers it evenly
+            shift = np.mod(ks * PHASE_STEP, 1.0) / freq[rows]
+        settle = s.settle_s + shift
+        P2[:, P_TON] = settle
+        raw = _run_rows(P2, LEG[rows], TER[rows], Y0[rows], dt2, freq[rows], s, want_phase, settle)
     _check_finite([robots[i] for i in rows], freq[rows], duty[rows], raw[0])
     return raw, dt2
 
@@ -379,7 +384,8 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
     ``ensemble`` (an :class:`Ensemble`, True for the default adaptive one, or an int K for K members)
     measures each trial's uncertainty: the speed is then the member mean and the details carry
     ``speed_se_mm_s``.  Without it (the default, as every stored table was built) a trial is one member,
-    ``member`` (0: the unperturbed trial; k: time step dt * (1 + k * 1e-12), see :class:`Ensemble`).
+    ``member`` (0: the plain trial; k: the drive started frac(k * 0.618...) periods later, as in the
+    default :class:`Ensemble`).
     Raises ``ValueError`` on bad input and :class:`SimulationDiverged` if any robot blows up.
     """
     s = resolve_settings(settings, settings_kwargs)
@@ -394,7 +400,7 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
         return det if return_details else det.speed_mm_s
     if member:
         raw, dt = _members(robots, freq, duty, (P, LEG, TER, Y0, dt), s, return_details, np.arange(len(robots)),
-                           np.full(len(robots), member))
+                           np.full(len(robots), member), "phase")
     else:
         raw = _run_rows(P, LEG, TER, Y0, dt, freq, s, return_details)
         _check_finite(robots, freq, duty, raw[0])
