@@ -468,7 +468,8 @@ def recheck_run(runs: pd.DataFrame, *, drive_voltage_v, root_height_sigma_m, n_r
 
     In the environment that made the table (``stored_fingerprint``, by default the one recorded beside
     the calibration tables): the run must be bit-identical.  Elsewhere the whole run is repeated as
-    ``n_members`` perturbation members (every trial of member k uses dt * (1 + k 1e-12)); the stored
+    ``n_members`` perturbation members (every trial of member k starts its drive frac(k * 0.618) drive
+    periods later, :class:`hexlib.model.sim.Ensemble`); the stored
     iteration means must lie within max(floor, 4 SE) of the members' mean, the stored run carrying the
     member spread as its SE (floor 0.01 mm/s for speeds, one robot for the fractions).
     """

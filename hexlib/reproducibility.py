@@ -7,7 +7,7 @@ its last bits, which has the same effect.  So every stored table records the env
 (:func:`environment_fingerprint`), and every re-simulation check goes through
 :func:`compare_simulated`: bit-identity when the fingerprints match, otherwise agreement within
 ``max(0.01 mm/s, 4 combined SE)``, with the SE measured by a perturbation ensemble
-(:class:`hexlib.model.sim.Ensemble`).
+(:class:`hexlib.model.sim.Ensemble`: members whose drive starts at other phases of the drive cycle).
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ ABS_FLOOR_MM_S = 0.01
 N_SE = 4.0
 #: members of the ensemble a re-simulation check runs in another environment.  The SD estimate is
 #: itself uncertain (t with K-1 dof): with 8 members ~1 in 60 stored atlas nodes fell outside 4 SE on
-#: this project's first foreign machine, with 16 still one of 30 tested (a node 3.2 SD out in a 64-member
-#: ensemble, d2.0 robot078 at 500 Hz, D 0.3); with 32 the 4-SE band is ~4 true SD wide
+#: this project's first foreign machine, with 16 still one of 30 tested; with 32 the 4-SE band is ~4 true
+#: SD wide.  Members are the default phase members of :class:`hexlib.model.sim.Ensemble`.
 CHECK_MEMBERS = 32
 
 #: the fields that decide the bits of a simulated number (the rest of a fingerprint is information)

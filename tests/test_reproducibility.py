@@ -5,6 +5,7 @@ import os
 import platform
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -104,7 +105,17 @@ def test_ensemble_member_zero_is_the_plain_trial():
     np.testing.assert_array_equal(det.member_speed_mm_s[:, 0], plain)
     m1 = hexlib.walking_speed([r] * 3, f, d, member=1, **SHORT)
     np.testing.assert_array_equal(det.member_speed_mm_s[:, 1], m1)
-    assert not np.array_equal(m1, plain)  # a 1e-12 change of the step is visible in the last bits
+    assert not np.array_equal(m1, plain)
+    # a phase member is the plain trial with the drive started later by frac(k * 0.618) periods
+    from hexlib.model.sim import PHASE_STEP
+
+    for k in (1, 5):
+        mk = hexlib.walking_speed([r] * 3, f, d, member=k, **SHORT)
+        manual = [hexlib.walking_speed(r, fi, di, settle_s=0.02 + np.mod(k * PHASE_STEP, 1.0) / fi, **SHORT)[0]
+                  for fi, di in zip(f, d)]
+        np.testing.assert_array_equal(mk, manual)
+    dt_member = hexlib.walking_speed([r] * 3, f, d, ensemble=Ensemble.full(2, kind="dt"), return_details=True, **SHORT)
+    np.testing.assert_array_equal(dt_member.member_speed_mm_s[:, 0], plain)
     # adaptive: the extra members run exactly where the first two spread beyond the agreement band
     spread = np.abs(det.member_speed_mm_s[:, 0] - det.member_speed_mm_s[:, 1])
     np.testing.assert_array_equal(det.n_members, np.where(spread > 0.005, 6, 2))
@@ -180,3 +191,17 @@ def test_bit_identical_across_processes():
     here = hexlib.walking_speed(hexlib.sample_swarm(3, np.random.default_rng(11)), [260.0, 610.0, 990.0],
                                 [0.3, 0.5, 0.7], transient_s=0.05, window_s=0.05)
     assert out == [float(x).hex() for x in here]
+
+
+def test_default_ensemble_is_the_registered_choice():
+    """hexlib.Ensemble() is the candidate that notebook 00 (i) chose by the rule of data/reproducibility.toml."""
+    import pandas as pd
+
+    from hexlib.reproducibility import registration
+
+    spec = registration()["ensemble_choice"]
+    cov = pd.read_csv(Path(__file__).resolve().parents[1] / "data" / "results" / "00_ensemble_coverage.csv")
+    allr = cov[cov["nodes"] == "all"]
+    ok = allr[(allr["member_coverage"] >= spec["min_member_coverage"]) & (allr["rule_false_alarm"] <= spec["max_rule_false_alarm"])]
+    pick = ok.sort_values(["members_per_trial", "size"]).iloc[0] if len(ok) else allr.sort_values("member_coverage").iloc[-1]
+    assert (hexlib.Ensemble().first, hexlib.Ensemble().size) == (int(pick["first"]), int(pick["size"]))

@@ -228,8 +228,11 @@ class Ensemble:
     ``offset=1000`` is another, independent set (notebook 00's coverage study uses it).
     """
 
-    size: int = 8
-    first: int = 2
+    # the default adaptive rule: chosen by the registered rule of data/reproducibility.toml from notebook
+    # 00 (i), seed 2026: first 3, size 16 had the best member coverage (0.895, 12.5 members per speed, no
+    # false alarm of the re-simulation rule in 380 nodes); it misses the registered 0.90 by 0.005
+    size: int = 16
+    first: int = 3
     agree_mm_s: float = 0.005
     agree_rel: float = 0.0
     offset: int = 0
