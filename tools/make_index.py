@@ -84,15 +84,20 @@ def _results_html() -> tuple[str, str]:
     return md(rt.render(), rt.START, rt.END), md(rt.render_findings(), rt.F_START, rt.F_END)
 
 
-def _reproduction_html() -> str:
-    """The head of build/reproduction.md (tools/reproduction_report.py), or how to make it."""
+def _reproduction_html(html_dir: Path) -> str:
+    """The head of build/reproduction.md (tools/reproduction_report.py), the whole report as a page
+    beside the dashboard, or how to make it."""
     import mistune
 
     path = ROOT / "build" / "reproduction.md"
     if not path.exists():
         return "<p>No reproduction report yet: <code>make reproduce</code> writes build/reproduction.md.</p>"
-    text = path.read_text().split("## Tables", 1)[0].replace("# Reproduction report", "", 1)
-    return mistune.html(text) + '<p><a href="../reproduction.md">The full report (every table and verdict)</a></p>'
+    text = path.read_text()
+    (html_dir / "reproduction.html").write_text(
+        f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>Reproduction report</title>'
+        f"<style>{CSS}</style></head><body>{mistune.html(text)}</body></html>", encoding="utf-8")
+    head = text.split("## Tables", 1)[0].replace("# Reproduction report", "", 1)
+    return mistune.html(head) + '<p><a href="reproduction.html">The full report (every table and verdict)</a></p>'
 
 
 CSS = """
@@ -139,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
                      f'<br><small>{html.escape(stem)}{"" if page.exists() else " (not executed: committed notebook)"}'
                      f"</small></div></div>")
     claims, findings = _results_html()
-    repro = _reproduction_html()
+    repro = _reproduction_html(args.html_dir)
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     out.write_text(f"""<!DOCTYPE html>
 <html lang="en">

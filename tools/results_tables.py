@@ -307,13 +307,17 @@ def render_reproducibility() -> str:
         one = cov[(cov["nodes"] != "all")].drop_duplicates("nodes")
         lines.append("")
         for _, r in one.iterrows():
-            lines.append(f"* {r['nodes']} atlas nodes ({r['n_nodes']}): the speed of one trial has a median SD of "
+            kind = "random atlas" if r["nodes"] == "random" else "atlas-best"
+            lines.append(f"* {kind} nodes ({r['n_nodes']}): the speed of one trial has a median SD of "
                          f"{r['median_sd_all_members_mm_s']:.3f} mm/s over 32 members; above 0.05 mm/s at "
                          f"{r['frac_sd_all_above_0_05']:.0%} of the nodes, above 0.1 at {r['frac_sd_all_above_0_1']:.0%}, "
                          f"largest {r['max_sd_all_members_mm_s']:.2f} mm/s;")
-        best = allr.iloc[0]
-        lines.append(f"* the adaptive ensemble ({best['candidate']}) costs {best['members_per_trial']:.1f} trials per "
-                     f"measured speed and covers {best['member_coverage']:.0%} of independent members within "
+        from hexlib import Ensemble
+
+        default = allr[(allr["first"] == Ensemble().first) & (allr["size"] == Ensemble().size)]
+        best = default.iloc[0] if len(default) else allr.iloc[0]
+        lines.append(f"* the default adaptive ensemble ({best['candidate']}) costs {best['members_per_trial']:.1f} trials per "
+                     f"measured speed and covers {best['member_coverage']:.1%} of independent members within "
                      f"±2 predicted SD (notebook 00, section i; all candidates in `data/results/00_ensemble_coverage.csv`).")
         lines.append("")
     lines.append(R_END)
