@@ -29,7 +29,9 @@ def test_sd_over_seeds_unstated_values_and_labels():
     old = pd.DataFrame({"label": ["a"], "x_mm_s": [1.0], "x_mm_s_sd": [0.4], "n_seeds": [16], "single_mm_s": [3.0]})
     new = old.assign(x_mm_s=[1.39], single_mm_s=[3.3])  # SE 0.1 each: tolerance 0.566
     r = rep.compare_table(old, new)
-    assert r["n_outside"] == 0 and r["n_unstated"] == 1 and "unstated" in r["status"]
+    assert r["n_outside"] == 0 and r["n_unstated"] == 1 and "no stated uncertainty" in r["status"]
+    only = rep.compare_table(old, old.assign(single_mm_s=[3.3]))
+    assert only["status"] == "1 values changed, none with a stated uncertainty"
     assert rep.compare_table(old, old.assign(x_mm_s=[1.6]))["n_outside"] == 1
     assert "labels changed" in rep.compare_table(old, old.assign(label=["b"]))["status"]
     assert "structure changed" in rep.compare_table(old, old.drop(columns="single_mm_s"))["status"]

@@ -111,9 +111,12 @@ def compare_table(old: pd.DataFrame, new: pd.DataFrame) -> dict:
         res["status"] = f"{text_changed} labels changed"
     elif res["n_outside"]:
         res["status"] = f"{res['n_outside']} values outside their uncertainty"
-    elif res["n_within"] or res["n_unstated"]:
-        res["status"] = "within stated uncertainty" + (f"; {res['n_unstated']} unstated values changed"
-                                                       if res["n_unstated"] else "")
+    elif res["n_within"] and res["n_unstated"]:
+        res["status"] = f"within stated uncertainty; {res['n_unstated']} values with no stated uncertainty changed"
+    elif res["n_within"]:
+        res["status"] = "within stated uncertainty"
+    elif res["n_unstated"]:
+        res["status"] = f"{res['n_unstated']} values changed, none with a stated uncertainty"
     else:
         res["status"] = "equal values (formatting differs)"
     return res
