@@ -3,7 +3,7 @@
 #   make help        list the targets below (parsed from the `## ` comments)
 #
 # Everything runs inside a project-local virtualenv ($(VENV)) that is created
-# on demand from pyproject.toml, so a fresh clone only needs python3 + PyPI.
+# on demand from requirements.lock, so a fresh clone only needs python3 + PyPI.
 
 PYTHON ?= python3
 VENV = .venv
@@ -57,7 +57,9 @@ help: ## Show this help
 	  | awk 'BEGIN {FS = ":.*## "}; {printf "  %-12s %s\n", $$1, $$2}'
 
 # ---------------------------------------------------------------------------
-# Virtualenv.  Re-installed whenever pyproject.toml changes.
+# Virtualenv.  Re-installed whenever pyproject.toml or requirements.lock changes.  The lock is
+# resolved for Python 3.11; another Python installs pyproject's ranges instead, with a warning (the
+# environment fingerprint then says "not locked").
 # papermill -k python3 / nbval must start the venv's interpreter.  ipykernel
 # ships a venv-local kernelspec that does (argv "python" is replaced by the
 # launching interpreter); tools/check_kernel.py verifies it, and only if
@@ -66,8 +68,12 @@ help: ## Show this help
 $(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip
-	$(BIN)/python -m pip install -r requirements.lock
-	$(BIN)/python -m pip install --no-deps -e .
+	if $(BIN)/python -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))'; then \
+	  $(BIN)/python -m pip install -r requirements.lock && $(BIN)/python -m pip install --no-deps -e .; \
+	else \
+	  echo "venv: requirements.lock is resolved for Python 3.11, this is $$($(BIN)/python -V): installing pyproject's ranges (not locked)" >&2; \
+	  $(BIN)/python -m pip install -e '.[dev]'; \
+	fi
 	$(BIN)/python tools/check_kernel.py python3 \
 	  || { $(BIN)/python -m ipykernel install --sys-prefix --name python3 \
 	       && $(BIN)/python tools/check_kernel.py python3; }
@@ -77,11 +83,12 @@ venv: $(STAMP) ## Create/update the virtualenv in .venv (exact versions of requi
 
 # The lock file: exact versions of everything `make venv` installs, resolved by uv from the ranges of
 # pyproject.toml (Python 3.11, x86-64 Linux).  `make lock` refreshes it; commit the result.
-LOCK_CMD := uv pip compile pyproject.toml --extra dev --python-version 3.11 --python-platform x86_64-unknown-linux-gnu --no-header -o requirements.lock
+LOCK_CMD := uv pip compile pyproject.toml --extra dev --python-version 3.11 --python-platform x86_64-unknown-linux-gnu --no-header --upgrade -o requirements.lock
 lock: $(STAMP) ## Refresh requirements.lock from pyproject.toml's ranges (uv pip compile), then reinstall
 	$(BIN)/python -m pip install -q uv
 	$(BIN)/$(LOCK_CMD)
 	$(BIN)/python -m pip install -r requirements.lock
+	touch $(STAMP)
 
 # ---------------------------------------------------------------------------
 # Reproduction: execute every notebook with papermill, export HTML, write index.

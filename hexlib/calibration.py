@@ -461,13 +461,14 @@ def load_tables(directory: Path | str | None = None, amendment: int | None = Non
 
 
 def recheck_run(runs: pd.DataFrame, *, drive_voltage_v, root_height_sigma_m, n_robots, n_iterations, seed,
-                n_members: int = 8, stored_fingerprint: dict | None = None):
+                n_members: int = 8, stored_fingerprint="tables", amendment: int | None = None):
     """Re-simulate one stored :func:`pso_level_cell` run by the one re-simulation rule
     (:func:`hexlib.reproducibility.compare_simulated`); returns the agreements, raises AssertionError if
     any value is outside them.
 
-    In the environment that made the table (``stored_fingerprint``, by default the one recorded beside
-    the calibration tables): the run must be bit-identical.  Elsewhere the whole run is repeated as
+    In the environment that made the table (``stored_fingerprint``: a fingerprint dict, ``{}`` or None for
+    an unknown one, or ``"tables"`` (default) for the one recorded beside the tables of ``amendment``):
+    the run must be bit-identical.  Elsewhere the whole run is repeated as
     ``n_members`` perturbation members (every trial of member k starts its drive frac(k * 0.618) drive
     periods later, :class:`hexlib.model.sim.Ensemble`); the stored
     iteration means must lie within max(floor, 4 SE) of the members' mean, the stored run carrying the
@@ -484,8 +485,10 @@ def recheck_run(runs: pd.DataFrame, *, drive_voltage_v, root_height_sigma_m, n_r
     if sel.empty:
         raise ValueError(f"no stored run with {cfg}, seed {seed}")
     n_members = check_int(n_members, "n_members", low=2, high=64)
-    if stored_fingerprint is None:
-        stored_fingerprint = tables_fingerprint()
+    if isinstance(stored_fingerprint, str):
+        if stored_fingerprint != "tables":
+            raise ValueError(f"stored_fingerprint={stored_fingerprint!r}: give a fingerprint dict, None, or 'tables'")
+        stored_fingerprint = tables_fingerprint(amendment)
     current = environment_fingerprint()
     same = same_environment(stored_fingerprint, current)
     members = [0] if same else range(n_members)

@@ -3,8 +3,9 @@ speeds that agree within their measured uncertainty.
 
 The measured speed is a chaotic observable at part of the grid: a perturbation of the time step by
 1e-12 moves some speeds by 10-20 %, and another CPU's BLAS kernels change the modal pre-computation in
-its last bits, which has the same effect.  So every stored table records the environment that made it
-(:func:`environment_fingerprint`), and every re-simulation check goes through
+its last bits, which has the same effect.  So every table built from now on records the environment that
+made it (:func:`environment_fingerprint`; tables that predate it count as an unknown environment), and
+every re-simulation check goes through
 :func:`compare_simulated`: bit-identity when the fingerprints match, otherwise agreement within
 ``max(0.01 mm/s, 4 combined SE)``, with the SE measured by a perturbation ensemble
 (:class:`hexlib.model.sim.Ensemble`: members whose drive starts at other phases of the drive cycle).
@@ -208,6 +209,7 @@ def compare_simulated(stored, fresh, *, stored_se=None, fresh_se=None, stored_fi
     ``speed_sd_mm_s`` of a fresh ensemble as its SE).  ``abs_floor`` is in the values' unit (``unit``,
     mm/s when None).
     """
+    shape = np.shape(stored)
     a = np.asarray(stored, float).ravel()
     b = np.asarray(fresh, float).ravel()
     if a.shape != b.shape:
@@ -224,14 +226,20 @@ def compare_simulated(stored, fresh, *, stored_se=None, fresh_se=None, stored_fi
         rule, tol = "bit-identical", np.zeros_like(a)
         out = ~identical
     else:
+        if stored_se is None and fresh_se is None:
+            raise ValueError(f"{what}: another environment needs a measured SE (stored_se and/or fresh_se) for the "
+                             "statistical rule; none was given")
         se = np.zeros_like(a)
-        for s in (stored_se, fresh_se):
+        for side, s in (("stored_se", stored_se), ("fresh_se", fresh_se)):
             if s is not None:
-                s = np.broadcast_to(np.asarray(s, float), a.shape).ravel() if np.ndim(s) else np.full(a.shape, float(s))
-                if not np.all(np.isfinite(s) & (s >= 0)):
-                    raise ValueError(f"{what}: the standard errors must be finite and >= 0")
+                s = np.broadcast_to(np.asarray(s, float), shape).ravel()
+                bad_se = ~(np.isfinite(s) & (s >= 0))
+                if bad_se.any():
+                    k = int(np.flatnonzero(bad_se)[0])
+                    raise ValueError(f"{what}: {side} must be finite and >= 0; value {k} is {float(s[k])!r}")
                 se = se + s**2
-        rule, tol = "statistical", np.maximum(abs_floor, n_se * np.sqrt(se))
+        floor = np.broadcast_to(np.asarray(abs_floor, float), shape).ravel()
+        rule, tol = "statistical", np.maximum(floor, n_se * np.sqrt(se))
         out = diff > tol
     ratio = np.where(tol > 0, diff / np.where(tol > 0, tol, 1.0), np.where(identical, 0.0, np.inf))
     lines = [f"  {labels[i]}: stored {a[i]:.6g}, fresh {b[i]:.6g}, |diff| {diff[i]:.3g}, tolerance {tol[i]:.3g}"
@@ -268,10 +276,11 @@ def read_fingerprint(path: Path | str) -> dict | None:
 
 def recheck_trials(stored_speed_mm_s, robots, frequency_hz, duty_cycle, *, stored_fingerprint: dict | None,
                    what: str, stored_se_mm_s=None, stored_feature=None, feature=None, ensemble=None,
-                   settings=None) -> list[Agreement]:
+                   settings=None, stored_ensemble=None) -> list[Agreement]:
     """Re-simulate stored trials and judge them by :func:`compare_simulated`.
 
-    Same environment: the stored numbers must be the unperturbed trial (member 0), bit for bit.
+    Same environment: the stored numbers must be the plain trial (member 0), or, when they are the means
+    of ``stored_ensemble``, that ensemble's means, bit for bit.
     Another environment: the stored speed against the mean of a fresh perturbation ensemble; a stored
     single trial (``stored_se_mm_s`` None) carries the fresh member spread as its SE.  ``feature``
     (measure, leg, phase_deg) also compares ``stored_feature`` (stored as float32: its floor is two
@@ -285,7 +294,7 @@ def recheck_trials(stored_speed_mm_s, robots, frequency_hz, duty_cycle, *, store
               in enumerate(zip(robots, np.broadcast_to(frequency_hz, len(robots)), np.broadcast_to(duty_cycle, len(robots))))]
     kw = {} if settings is None else {"settings": settings}
     if same:
-        det = walking_speed(robots, frequency_hz, duty_cycle, return_details=True, **kw)
+        det = walking_speed(robots, frequency_hz, duty_cycle, return_details=True, ensemble=stored_ensemble, **kw)
         fresh, fresh_se, stored_se = det.speed_mm_s, None, None
         fresh_feat = None if feature is None else det.feature(*feature).astype(np.float32)
         feat_se = None
@@ -293,6 +302,8 @@ def recheck_trials(stored_speed_mm_s, robots, frequency_hz, duty_cycle, *, store
         det = walking_speed(robots, frequency_hz, duty_cycle, return_details=True,
                             ensemble=Ensemble.full(CHECK_MEMBERS) if ensemble is None else as_ensemble(ensemble), **kw)
         fresh, fresh_se = det.speed_mm_s, det.speed_se_mm_s
+        if stored_se_mm_s is None and stored_ensemble is not None:
+            raise ValueError(f"{what}: stored ensemble means need their stored SE (stored_se_mm_s)")
         stored_se = det.speed_sd_mm_s if stored_se_mm_s is None else stored_se_mm_s
         fresh_feat = None if feature is None else det.feature(*feature)
         feat_se = None if feature is None else det.feature(*feature, stat="mean_sd")

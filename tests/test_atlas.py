@@ -126,9 +126,12 @@ def test_build_small_grid_matches_walking_speed(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("pool", sorted(POOLS))
 def test_committed_atlas_nodes_are_real_simulations(pool):
-    """Six random nodes of every committed pool re-simulated by the one re-simulation rule: bit-identical
-    in the environment that built the atlas, within max(0.01 mm/s, 4 SE) of a perturbation ensemble
-    elsewhere (hexlib.reproducibility)."""
+    """Three random nodes of every committed pool re-simulated by the one re-simulation rule: bit-identical
+    in the environment that built the atlas, within max(0.01 mm/s, 4 SE) of a 32-member ensemble
+    elsewhere (hexlib.reproducibility). Elsewhere each value has a measured ~0.5 % chance of falling
+    outside (notebook 00 (i): the committed atlas value outside the rule at 2 of 380 nodes), so the
+    15 speeds and 15 features judged here make a red test on a new machine a few per cent likely; it
+    names the nodes, which is worth an issue."""
     from hexlib.reproducibility import recheck_trials
 
     a = load_atlas(pool)
@@ -136,16 +139,16 @@ def test_committed_atlas_nodes_are_real_simulations(pool):
     assert a.n_robots == n and a.diversity == d
     assert np.all(np.isfinite(a.speed_mm_s[a.valid])) and np.all(np.isfinite(a.channels[a.valid]))
     rng = np.random.default_rng(sum(map(ord, pool)))  # fixed per pool (str hash is salted)
-    r = rng.choice(a.valid_robots, 6)
-    fi = rng.integers(0, a.frequency_hz.size, 6)
-    di = rng.integers(0, a.duty_cycle.size, 6)
+    r = rng.choice(a.valid_robots, 3)
+    fi = rng.integers(0, a.frequency_hz.size, 3)
+    di = rng.integers(0, a.duty_cycle.size, 3)
     robots = A.pool_robots(pool)
     j = a.channel_index("z_L3_340")
     checks = recheck_trials(a.speed_mm_s[r, fi, di], [robots[i] for i in r], a.frequency_hz[fi], a.duty_cycle[di],
                             stored_fingerprint=a.fingerprint, what=f"atlas {pool}",
                             stored_feature=a.channels[r, fi, di, j], feature=("z", 2, 340.0))
     for c in checks:
-        assert c.n_compared == 6
+        assert c.n_compared == 3
         c.check()
     h, _ = A.hidden_parameters([robots[i] for i in r])
     np.testing.assert_array_equal(a.hidden[r], h)  # the robots themselves are the same on every machine

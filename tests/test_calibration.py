@@ -78,7 +78,10 @@ def test_level_cell_is_seeded_and_rechecks(tmp_path):
     with pytest.raises(AssertionError, match="3 values compared bit for bit"):
         cal.recheck_run(tampered, seed=1, **cfg, stored_fingerprint=here)
     with pytest.raises(AssertionError, match="outside"):
-        cal.recheck_run(back.assign(mean_speed_mm_s=back["mean_speed_mm_s"] + 0.5), seed=1, **cfg, n_members=3)
+        cal.recheck_run(back.assign(mean_speed_mm_s=back["mean_speed_mm_s"] + 0.5), seed=1, **cfg, n_members=3,
+                        stored_fingerprint=None)
+    with pytest.raises(ValueError, match="stored_fingerprint='x'"):
+        cal.recheck_run(back, seed=1, **cfg, stored_fingerprint="x")
 
 
 def test_stale_or_missing_tables_are_refused(tmp_path):

@@ -5,10 +5,11 @@ locates every contact/friction mode change and uses tight tolerances.  To keep C
 is 0.1 s of driving discarded plus 0.1 s measured (20-100 drive cycles) instead of the default
 0.25 s + 0.5 s; the fast path runs at its default time step.
 
-Points: 14 (frequency, duty) pairs over 100-1000 Hz and D 0.3-0.7.  Two settings we know to be
-chaotic or multi-stable for the nominal robot (450 Hz / D 0.5 and 700 Hz / D 0.6: a 0.1 ms shift of
-the drive start, or the reference's own event-nudge parameter, moves their speed by 4-8 %) are
-excluded, and the sensitivity that justifies excluding them is itself tested below.
+Points: 14 (frequency, duty) pairs over 100-1000 Hz and D 0.3-0.7, each side an ensemble of 8
+drive-start shifts, so chaotic points (350/0.3, 600/0.5, 650/0.5 on this short timeline) are judged by
+their means within their SE.  Two settings that are chaotic or multi-stable for the nominal robot even
+against such ensembles' point list (450 Hz / D 0.5 and 700 Hz / D 0.6) stay out, and their sensitivity
+is itself tested below.
 """
 
 import functools

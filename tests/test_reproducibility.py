@@ -79,11 +79,50 @@ def test_another_environment_uses_the_statistical_rule():
     # no fingerprint: unknown environment -> max(0.01, 4 SE)
     ok = compare_simulated(a, a + [0.009, -0.2, 0.0], stored_se=[0.0, 0.06, 0.0], what="speeds")
     assert ok.passed and ok.rule == "statistical"
-    bad = compare_simulated(a, a + [0.011, 0.0, 0.0], what="speeds", labels=["n1", "n2", "n3"])
+    bad = compare_simulated(a, a + [0.011, 0.0, 0.0], stored_se=0.0, what="speeds", labels=["n1", "n2", "n3"])
     assert not bad.passed and bad.n_outside == 1 and "n1" in str(bad) and "3 values compared statistically" in str(bad)
     # combined SE of both sides
     assert compare_simulated([0.0], [0.45], stored_se=[0.08], fresh_se=[0.08]).passed
     assert not compare_simulated([0.0], [0.46], stored_se=[0.08], fresh_se=[0.08]).passed
+
+
+def test_statistical_rule_needs_a_measured_se_and_keeps_the_shape():
+    with pytest.raises(ValueError, match="needs a measured SE"):
+        compare_simulated([1.0], [1.009], what="speeds")
+    # 2-D stored values with 2-D SEs (the golden file's [point, member] layout)
+    a = np.array([[1.0, 1.1], [2.0, 2.2]])
+    ok = compare_simulated(a, a + 0.2, stored_se=np.full((2, 2), 0.05), fresh_se=np.full((2, 2), 0.05))
+    assert ok.passed and ok.n_compared == 4
+    assert not compare_simulated(a, a + 0.3, stored_se=np.full((2, 2), 0.05), fresh_se=np.full((2, 2), 0.05)).passed
+
+
+def test_golden_check_in_another_environment():
+    """tools/reference_golden.py judges the committed reference by the statistical rule on a foreign
+    machine (a faked fingerprint) and finds a shifted member outside."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("reference_golden", Path(__file__).resolve().parents[1] / "tools" / "reference_golden.py")
+    golden = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(golden)
+    data = golden.load()
+    foreign = dict(data, environment=dict(data["environment"], cpu_model="another CPU"))
+    m = golden.members(data)
+    ok = golden.check_against(m[:, [0]], foreign, member_ids=[0])
+    assert ok.rule == "statistical" and ok.passed and ok.n_compared == len(golden.POINTS)
+    shifted = m[:, [0]].copy()
+    shifted[0, 0] += 1.0
+    bad = golden.check_against(shifted, foreign, member_ids=[0])
+    assert bad.n_outside == 1 and "100 Hz, D 0.5, member 0" in str(bad)
+    assert golden.check_against(m[:, [0]], data, member_ids=[0]).rule == "bit-identical"
+
+
+def test_recheck_of_stored_ensemble_means_in_the_same_environment():
+    r = hexlib.sample_swarm(2, np.random.default_rng(4))
+    ens = Ensemble.full(3)
+    det = hexlib.walking_speed(r, [300.0, 600.0], [0.5, 0.5], ensemble=ens, return_details=True, **SHORT)
+    (same,) = recheck_trials(det.speed_mm_s, r, [300.0, 600.0], [0.5, 0.5], stored_fingerprint=environment_fingerprint(),
+                             what="t", stored_ensemble=ens, settings=hexlib.SimSettings(**SHORT))
+    assert same.rule == "bit-identical" and same.passed
 
 
 def test_compare_refuses_bad_input():
@@ -91,7 +130,7 @@ def test_compare_refuses_bad_input():
         compare_simulated([1.0, 2.0], [1.0])
     with pytest.raises(ValueError, match="non-finite"):
         compare_simulated([np.nan], [1.0])
-    with pytest.raises(ValueError, match="standard errors"):
+    with pytest.raises(ValueError, match="stored_se must be finite and >= 0; value 0 is -1.0"):
         compare_simulated([1.0], [1.0], stored_se=[-1.0])
     with pytest.raises(ValueError, match="nothing to compare"):
         compare_simulated([], [])

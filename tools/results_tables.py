@@ -299,7 +299,7 @@ def render_findings() -> str:
 
 
 def render_reproducibility() -> str:
-    """The chaos figures of notebook 00 (i): how far one trial moves under last-bit perturbations."""
+    """The chaos figures of notebook 00 (i): how far one trial's speed spreads over perturbation members."""
     cov = _csv("00_ensemble_coverage.csv")
     lines = [R_START]
     if cov is not None:

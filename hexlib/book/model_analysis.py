@@ -469,7 +469,7 @@ def ensemble_coverage(pools=("d0.5", "d1.0", "d2.0", "d1.0-uncal"), n_random: in
                       rng: np.random.Generator, n_members: int = 16, reference_offset: int = 1000):
     """How well an adaptive perturbation ensemble measures a trial's uncertainty (notebook 00).
 
-    At every node of :func:`coverage_nodes`, ``n_members`` dt-perturbation members (offset 0) and an
+    At every node of :func:`coverage_nodes`, ``n_members`` members of the default kind (offset 0) and an
     independent set of ``n_members`` (offset ``reference_offset``) are simulated; every candidate rule
     of ``data/reproducibility.toml`` is applied to both sets.  Per candidate: mean members per trial
     (the cost), member coverage (independent members within +-2 predicted single-trial SD

@@ -143,7 +143,7 @@ class SpeedDetails:
     #: ``n_members`` perturbed members, ``speed_se_mm_s`` its standard error and ``speed_sd_mm_s`` the
     #: spread of one member (what a single trial on another machine can differ by);
     #: ``member_speed_mm_s[r, k]`` holds member k (NaN where the adaptive rule did not run it).  The
-    #: other fields are member means.  Without an ensemble these four are None: one member, no
+    #: other fields are member means.  Without an ensemble these five are None: one member, no
     #: uncertainty measured.
     speed_se_mm_s: np.ndarray | None = None
     speed_sd_mm_s: np.ndarray | None = None
@@ -217,8 +217,8 @@ PHASE_STEP = (math.sqrt(5.0) - 1.0) / 2.0
 @dataclass(frozen=True)
 class Ensemble:
     """How a trial's uncertainty is measured: members that differ only in a perturbation far below any
-    physical tolerance (when the drive starts, which a steady-state speed should not depend on); member 0 is
-    the plain trial.  By default (``kind="phase"``) member k starts the
+    the speed is meant to depend on (when the drive starts, against the settled robot: a steady-state
+    speed should not depend on it); member 0 is the plain trial.  By default (``kind="phase"``) member k starts the
     drive frac(k * 0.618...) drive periods later, so the members sample the drive's phase against the
     settled robot evenly (see ``kind`` for the alternatives).
 
@@ -239,9 +239,10 @@ class Ensemble:
     #: "phase" (default): member k starts the drive frac(k * PHASE_STEP) drive periods later (the robot
     #: settles that much longer), so the members sample the drive's phase against the settled robot
     #: evenly; "drive_start": member k starts it k * drive_shift_s later; "dt": member k integrates with
-    #: dt * (1 + k * ENSEMBLE_DT_STEP), a last-bit perturbation.  Notebook 00 (i) measured that
-    #: "dt" members are correlated (their spread depends on the size of the perturbation, which has not
-    #: grown to its full effect within the window): an independent set covers only ~0.6 of them
+    #: dt * (1 + k * ENSEMBLE_DT_STEP), a last-bit perturbation.  The first coverage study (the
+    #: [[change]] entry of data/reproducibility.toml) found "dt" members correlated: their spread depends
+    #: on the size of the perturbation, which has not grown to its full effect within the window, and an
+    #: independent set fell within +-2 predicted SD only ~0.6 of the time
     kind: str = "phase"
     drive_shift_s: float = 5e-5
 
@@ -249,6 +250,9 @@ class Ensemble:
         if self.kind not in ("phase", "dt", "drive_start"):
             raise ValueError(f"Ensemble kind={self.kind!r}: valid values are 'phase', 'dt', 'drive_start'")
         check_real_number("drive_shift_s", self.drive_shift_s, 1e-7, 1e-2, "s")
+        if self.kind == "drive_start" and self.drive_shift_s * (self.offset + self.size) > 1.0:
+            raise ValueError(f"Ensemble drive_shift_s={self.drive_shift_s:g} s x (offset {self.offset} + size {self.size}) "
+                             "delays the drive by more than 1 s: valid range is drive_shift_s * (offset + size) <= 1 s")
         for name, lo, hi in (("size", 2, 256), ("first", 2, 256), ("offset", 0, 10_000)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
@@ -314,7 +318,7 @@ def _details(out, fsum, fsq, fcnt, freq, duty, dt, s: SimSettings) -> SpeedDetai
     )
 
 
-def _members(robots, freq, duty, packed, s, want_phase, rows, ks, kind="dt", drive_shift_s=0.0):
+def _members(robots, freq, duty, packed, s, want_phase, rows, ks, kind="phase", drive_shift_s=0.0):
     """Members ``ks`` (one per entry) of the robots ``rows``: perturbed trials, checked."""
     P, LEG, TER, Y0, dt = packed
     rows, ks = np.asarray(rows, dtype=np.int64), np.asarray(ks, dtype=np.int64)
@@ -394,10 +398,10 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
     s = resolve_settings(settings, settings_kwargs)
     ens = as_ensemble(ensemble)
     robots, freq, duty, dt, P, LEG, TER, Y0 = _prepare(robots, frequency_hz, duty_cycle, s)
-    if isinstance(member, bool) or not isinstance(member, (int, np.integer)) or not 0 <= member <= 100_000:
-        raise ValueError(f"member={member!r}: must be an integer in [0, 100000] (0 = the unperturbed trial)")
+    if isinstance(member, bool) or not isinstance(member, (int, np.integer)) or not 0 <= member <= 10_000:
+        raise ValueError(f"member={member!r}: must be an integer in [0, 10000] (0 = the plain trial)")
     if ens is not None and member:
-        raise ValueError(f"member={member} with an ensemble: give the ensemble's offset instead")
+        raise ValueError(f"member={member} with an ensemble: member must be 0 then; give the ensemble's offset instead")
     if ens is not None:
         det = _ensemble_details(robots, freq, duty, (P, LEG, TER, Y0, dt), s, ens, return_details)
         return det if return_details else det.speed_mm_s
