@@ -113,7 +113,10 @@ def test_golden_check_in_another_environment():
     shifted[0, 0] += 1.0
     bad = golden.check_against(shifted, foreign, member_ids=[0])
     assert bad.n_outside == 1 and "100 Hz, D 0.5, member 0" in str(bad)
-    assert golden.check_against(m[:, [0]], data, member_ids=[0]).rule == "bit-identical"
+    # the committed fingerprint: bit-identity where it was written (this CI machine), the rule elsewhere
+    expected = "bit-identical" if same_environment(data["environment"]) else "statistical"
+    here = golden.check_against(m[:, [0]], data, member_ids=[0])
+    assert here.rule == expected and here.passed
 
 
 def test_recheck_of_stored_ensemble_means_in_the_same_environment():
