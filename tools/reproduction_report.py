@@ -26,12 +26,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from hexlib.reproducibility import ABS_FLOOR_MM_S as FLOOR  # the project's one re-simulation rule
+from hexlib.reproducibility import N_SE, describe, environment_fingerprint
+
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "build" / "reproduction.md"
 VERDICT_FILES = ("03_heldout.csv", "03_targets.csv", "13_claims.csv", "13_claims_uncalibrated.csv")
 VERDICT_COLUMNS = ("verdict", "claim_verdict")
 ESTIMATE_COLUMNS = ("estimate", "value", "mean_diff", "diff", "mean_mm_s", "ratio")
-FLOOR, N_SE, Z95 = 0.01, 4.0, 1.959963984540054
+Z95 = 1.959963984540054
 
 
 def _git(*args) -> bytes | None:
@@ -138,9 +141,6 @@ def verdicts(name: str, old: pd.DataFrame, new: pd.DataFrame) -> list[dict]:
 
 
 def build_report() -> tuple[str, int]:
-    sys.path.insert(0, str(ROOT))
-    from hexlib.reproducibility import describe, environment_fingerprint
-
     lines, changed_verdicts, all_verdicts = [], [], []
     tables = []
     for path in sorted((ROOT / "data" / "results").glob("*.csv")):

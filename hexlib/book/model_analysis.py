@@ -453,10 +453,12 @@ def coverage_nodes(pools, n_random: int, n_best: int, rng: np.random.Generator) 
 
 
 def _adaptive(members: np.ndarray, first: int, size: int, agree_mm_s: float):
-    """The adaptive rule applied to fully computed members [node, k]: mean, SD, SE and members used."""
+    """The library's adaptive rule (:meth:`hexlib.Ensemble.needs_all`) applied to fully computed members
+    [node, k]: mean, SD, SE and members used."""
+    from ..model.sim import Ensemble
+
     m = members[:, :size]
-    head = m[:, :first]
-    wide = head.max(axis=1) - head.min(axis=1) > agree_mm_s
+    wide = Ensemble(size=size, first=first, agree_mm_s=agree_mm_s).needs_all(m[:, :first])
     used = np.where(wide, size, first)
     mask = np.arange(size)[None, :] < used[:, None]
     x = np.where(mask, m, np.nan)
@@ -480,6 +482,7 @@ def ensemble_coverage(pools=("d0.5", "d1.0", "d2.0", "d1.0-uncal"), n_random: in
     """
     from ..atlas import pool_robots
     from ..model.sim import Ensemble
+    from ..reproducibility import ABS_FLOOR_MM_S, N_SE
 
     spec = _registered_choice()
     nodes = coverage_nodes(pools, n_random, n_best, rng)
@@ -501,8 +504,8 @@ def ensemble_coverage(pools=("d0.5", "d1.0", "d2.0", "d1.0-uncal"), n_random: in
         m2, sd2, se2, _ = _adaptive(b, first, size, spec["agree_mm_s"])
         pred = np.sqrt(sd1**2 + se1**2)
         within = np.abs(b - m1[:, None]) <= 2.0 * pred[:, None]
-        alarm = np.abs(m1 - m2) > np.maximum(0.01, 4.0 * np.sqrt(se1**2 + se2**2))
-        atlas_out = np.abs(atlas_v - m1) > np.maximum(0.01, 4.0 * pred)
+        alarm = np.abs(m1 - m2) > np.maximum(ABS_FLOOR_MM_S, N_SE * np.sqrt(se1**2 + se2**2))
+        atlas_out = np.abs(atlas_v - m1) > np.maximum(ABS_FLOOR_MM_S, N_SE * pred)
         tag = f"first {first}, size {size}"
         nodes[f"speed_mm_s [{tag}]"], nodes[f"se_mm_s [{tag}]"], nodes[f"members [{tag}]"] = m1, se1, used
         for kind, sel in (("all", np.ones(len(nodes), bool)), ("random", nodes["node"].eq("random").to_numpy()),

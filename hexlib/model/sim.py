@@ -262,6 +262,13 @@ class Ensemble:
         check_real_number("agree_mm_s", self.agree_mm_s, 0.0, 100.0, "mm/s")
         check_real_number("agree_rel", self.agree_rel, 0.0, 1.0)
 
+    def needs_all(self, first_speeds_mm_s) -> np.ndarray:
+        """The adaptive rule: True for every robot (row of the first members' speeds) whose first
+        members spread (max - min) by more than max(agree_mm_s, agree_rel * |mean|)."""
+        m = np.asarray(first_speeds_mm_s, float)
+        spread = m.max(axis=1) - m.min(axis=1)
+        return spread > np.maximum(self.agree_mm_s, self.agree_rel * np.abs(m.mean(axis=1)))
+
     @classmethod
     def full(cls, size: int = 8, offset: int = 0, **kw) -> Ensemble:
         """Every trial runs all ``size`` members (no adaptive stop)."""
@@ -319,65 +326,84 @@ def _details(out, fsum, fsq, fcnt, freq, duty, dt, s: SimSettings) -> SpeedDetai
 
 
 def _members(robots, freq, duty, packed, s, want_phase, rows, ks, kind="phase", drive_shift_s=0.0):
-    """Members ``ks`` (one per entry) of the robots ``rows``: perturbed trials, checked."""
+    """Members ``ks`` (one per entry) of the robots ``rows``: perturbed trials (member 0 is the plain
+    trial, bit for bit), checked for divergence."""
     P, LEG, TER, Y0, dt = packed
     rows, ks = np.asarray(rows, dtype=np.int64), np.asarray(ks, dtype=np.int64)
     P2 = P[rows].copy()
+    settle = None
     if kind == "dt":
         P2[:, P_DT] = P2[:, P_DT] * (1.0 + ks * ENSEMBLE_DT_STEP)
-        dt2 = P2[:, P_DT].copy()
-        raw = _run_rows(P2, LEG[rows], TER[rows], Y0[rows], dt2, freq[rows], s, want_phase)
     else:  # the drive starts later (the robot settles longer); the timeline moves with it
-        dt2 = P2[:, P_DT].copy()
-        if kind == "drive_start":
-            shift = ks * drive_shift_s
-        else:  # "phase": k golden-ratio steps around the drive cycle, so any run of members covers it evenly
-            shift = np.mod(ks * PHASE_STEP, 1.0) / freq[rows]
+        # "phase": k golden-ratio steps around the drive cycle, so any run of members covers it evenly
+        shift = ks * drive_shift_s if kind == "drive_start" else np.mod(ks * PHASE_STEP, 1.0) / freq[rows]
         settle = s.settle_s + shift
         P2[:, P_TON] = settle
-        raw = _run_rows(P2, LEG[rows], TER[rows], Y0[rows], dt2, freq[rows], s, want_phase, settle)
+    dt2 = P2[:, P_DT].copy()
+    raw = _run_rows(P2, LEG[rows], TER[rows], Y0[rows], dt2, freq[rows], s, want_phase, settle)
     _check_finite([robots[i] for i in rows], freq[rows], duty[rows], raw[0])
     return raw, dt2
 
 
-def _ensemble_details(robots, freq, duty, packed, s, ens: Ensemble, want_phase) -> SpeedDetails:
+def _ensemble_runs(robots, freq, duty, packed, s, ens: Ensemble, want_phase):
+    """The members of every robot by the adaptive rule: the speeds [robot, member] (NaN where not run)
+    and the batches run, as (robots of the rows, member columns, their details), first members first;
+    a robot's members are always its first ``n_members`` columns."""
     n = len(robots)
     ks = np.arange(ens.offset, ens.offset + ens.size)
     member = np.full((n, ens.size), np.nan)
-    dets = [[] for _ in range(n)]
-    todo = [(r, j) for j in range(ens.first) for r in range(n)]
-    for stage in (0, 1):
-        if not todo:
-            break
-        rows = np.array([r for r, _ in todo], dtype=np.int64)
-        (out, fsum, fsq, fcnt), dt2 = _members(robots, freq, duty, packed, s, want_phase, rows,
-                                               [ks[j] for _, j in todo], ens.kind, ens.drive_shift_s)
-        d = _details(out, fsum, fsq, fcnt, freq[rows], duty[rows], dt2, s)
-        for i, (r, j) in enumerate(todo):
-            member[r, j] = d.speed_mm_s[i]
-            dets[r].append((d, i))
-        if stage == 1:
-            break
-        got = member[:, :ens.first]
-        spread = got.max(axis=1) - got.min(axis=1)
-        wide = spread > np.maximum(ens.agree_mm_s, ens.agree_rel * np.abs(got.mean(axis=1)))
-        todo = [(r, j) for j in range(ens.first, ens.size) for r in np.flatnonzero(wide)]
+    batches = []
+
+    def run(rows, js):
+        raw, dt2 = _members(robots, freq, duty, packed, s, want_phase, rows, ks[js], ens.kind, ens.drive_shift_s)
+        d = _details(*raw, freq[rows], duty[rows], dt2, s)
+        member[rows, js] = d.speed_mm_s
+        batches.append((rows, js, d))
+
+    run(np.tile(np.arange(n), ens.first), np.repeat(np.arange(ens.first), n))
+    wide = np.flatnonzero(ens.needs_all(member[:, :ens.first]))
+    if wide.size and ens.size > ens.first:
+        rest = ens.size - ens.first
+        run(np.tile(wide, rest), np.repeat(np.arange(ens.first, ens.size), wide.size))
+    return member, batches
+
+
+def _member_stat(batches, attr, n, n_members, mean=None):
+    """Per-robot mean over its members of a details field (or, given ``mean``, the SD with ddof 1),
+    summed in member order as numpy's mean and std over the stacked members do."""
+    first = getattr(batches[0][2], attr)
+    if first.ndim == 1:  # per-robot scalars: numpy sums short vectors pairwise, so reduce each robot's own row
+        table = np.full((n, n_members.max()), np.nan)
+        for rows, js, d in batches:
+            table[rows, js] = getattr(d, attr)
+        return np.array([np.mean(table[r, :k]) for r, k in enumerate(n_members)])
+    acc = np.zeros((n,) + first.shape[1:])
+    for rows, _, d in batches:
+        x = getattr(d, attr)
+        np.add.at(acc, rows, x if mean is None else (x - mean[rows]) ** 2)
+    k = n_members.reshape((n,) + (1,) * (acc.ndim - 1))
+    return acc / k if mean is None else np.sqrt(acc / (k - 1))
+
+
+def _ensemble_details(robots, freq, duty, packed, s, ens: Ensemble, member, batches) -> SpeedDetails:
+    n = len(robots)
     n_members = np.sum(np.isfinite(member), axis=1)
-    mean = np.nanmean(member, axis=1)
     sd = np.nanstd(member, axis=1, ddof=1)
 
-    def avg(attr, stat=np.mean, **kw):
-        return np.stack([stat([getattr(d, attr)[i] for d, i in dets[r]], axis=0, **kw) for r in range(n)])
+    def avg(attr):
+        return _member_stat(batches, attr, n, n_members)
 
-    first = dets[0][0][0]
+    phase_mean = avg("phase_mean")
+    # every robot's first member is in the first batch, in robot order
+    first = batches[0][2]
     return SpeedDetails(
-        speed_mm_s=mean, lateral_speed_mm_s=avg("lateral_speed_mm_s"), contact_fraction=avg("contact_fraction"),
-        mean_height_m=avg("mean_height_m"), mean_pitch_rad=avg("mean_pitch_rad"), mean_roll_rad=avg("mean_roll_rad"),
-        phase_mean=avg("phase_mean"), phase_std=avg("phase_std"), phase_deg=first.phase_deg,
-        frequency_hz=freq, duty_cycle=duty, dt_s=packed[4],
-        n_cycles=np.array([dets[r][0][0].n_cycles[dets[r][0][1]] for r in range(n)], dtype=np.int64),
+        speed_mm_s=np.nanmean(member, axis=1), lateral_speed_mm_s=avg("lateral_speed_mm_s"),
+        contact_fraction=avg("contact_fraction"), mean_height_m=avg("mean_height_m"),
+        mean_pitch_rad=avg("mean_pitch_rad"), mean_roll_rad=avg("mean_roll_rad"),
+        phase_mean=phase_mean, phase_std=avg("phase_std"), phase_deg=first.phase_deg,
+        frequency_hz=freq, duty_cycle=duty, dt_s=packed[4], n_cycles=first.n_cycles[:n].copy(),
         speed_se_mm_s=sd / np.sqrt(n_members), speed_sd_mm_s=sd, n_members=n_members, member_speed_mm_s=member,
-        phase_mean_sd=avg("phase_mean", np.std, ddof=1),
+        phase_mean_sd=_member_stat(batches, "phase_mean", n, n_members, mean=phase_mean),
     )
 
 
@@ -402,15 +428,14 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
         raise ValueError(f"member={member!r}: must be an integer in [0, 10000] (0 = the plain trial)")
     if ens is not None and member:
         raise ValueError(f"member={member} with an ensemble: member must be 0 then; give the ensemble's offset instead")
+    packed = (P, LEG, TER, Y0, dt)
     if ens is not None:
-        det = _ensemble_details(robots, freq, duty, (P, LEG, TER, Y0, dt), s, ens, return_details)
-        return det if return_details else det.speed_mm_s
-    if member:
-        raw, dt = _members(robots, freq, duty, (P, LEG, TER, Y0, dt), s, return_details, np.arange(len(robots)),
-                           np.full(len(robots), member), "phase")
-    else:
-        raw = _run_rows(P, LEG, TER, Y0, dt, freq, s, return_details)
-        _check_finite(robots, freq, duty, raw[0])
+        members, batches = _ensemble_runs(robots, freq, duty, packed, s, ens, return_details)
+        if not return_details:
+            return np.nanmean(members, axis=1)
+        return _ensemble_details(robots, freq, duty, packed, s, ens, members, batches)
+    raw, dt = _members(robots, freq, duty, packed, s, return_details, np.arange(len(robots)),
+                       np.full(len(robots), member))
     if not return_details:
         return raw[0][:, fast.O_SPEED_X] * 1e3
     return _details(*raw, freq, duty, dt, s)
