@@ -20,9 +20,9 @@ import numpy as np
 import pandas as pd
 
 from ._validation import check_int
+from .cells import make_optimizer, run_cell
 from .landscape import FAST_MM_S, SLOW_MM_S
-from .optimize import ParticleSwarm
-from .optimize.space import SearchSpace, initial_positions
+from .optimize import RobotSwarmObjective
 from .params import DATA_DIR, knob_setting
 from .sensing import chosen_feature, feature_stamp
 from .statistics import t_interval
@@ -121,15 +121,16 @@ def pso_level_cell(config: dict, rng: np.random.Generator, *, member: int = 0) -
     runs every trial as perturbation member k (:class:`hexlib.model.sim.Ensemble`; for re-checks).
     """
     from .model.sim import SimulationDiverged
-    from .optimize.objective import RobotSwarmObjective
 
     v0, sigma = check_knobs(config["drive_voltage_v"], config["root_height_sigma_m"])
-    swarm_rng, init_rng, run_rng = rng.spawn(3)
-    robots = calibration_swarm(int(config["n_robots"]), swarm_rng, v0, sigma)
-    init = initial_positions(SearchSpace(), len(robots), init_rng)
+    sim_kwargs = {"member": member} if member else None
+
+    def make_swarm(swarm_rng):
+        robots = calibration_swarm(int(config["n_robots"]), swarm_rng, v0, sigma)
+        return robots, RobotSwarmObjective(robots, sim_kwargs=sim_kwargs)
+
     try:
-        swarm = RobotSwarmObjective(robots, sim_kwargs={"member": member}) if member else robots
-        res = ParticleSwarm().run(swarm, int(config["n_iterations"]), rng=run_rng, init=init, progress=False)
+        res = run_cell(make_swarm, make_optimizer("pso"), int(config["n_iterations"]), rng).result
     except SimulationDiverged as e:
         return pd.DataFrame({"iteration": [-1], "mean_speed_mm_s": [np.nan], "mean_best_speed_mm_s": [np.nan],
                              "frac_slow": [np.nan], "frac_fast": [np.nan], "diverged": [True],
@@ -245,25 +246,17 @@ def heldout_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     the slow / fast fractions of the trials; rows of ``kind == "robot"``: per robot, the accepted SA
     proposals (NaN for the other algorithms) and the final current speed.
     """
-    from .optimize import (
-        ClusteredParticleSwarm,
-        IndividualAlgorithm,
-        PopulationAlgorithm,
-        RobotSwarmObjective,
-        SimulatedAnnealing,
-    )
-
     alg = config["algorithm"]
     if alg not in HELD_OUT_ALGORITHMS:
         raise ValueError(f"algorithm={alg!r}: valid values are {HELD_OUT_ALGORITHMS}")
     v0, sigma = check_knobs(config["drive_voltage_v"], config["root_height_sigma_m"])
-    swarm_rng, init_rng, run_rng = rng.spawn(3)
-    robots = calibration_swarm(int(config["n_robots"]), swarm_rng, v0, sigma)
-    init = initial_positions(SearchSpace(), len(robots), init_rng)
-    opt = {"pso": ParticleSwarm, "cpso": ClusteredParticleSwarm, "sa": SimulatedAnnealing,
-           "individual": IndividualAlgorithm, "population": PopulationAlgorithm}[alg]()
-    obj = RobotSwarmObjective(robots, feature=chosen_feature() if alg == "cpso" else None)
-    res = opt.run(obj, int(config["n_iterations"]), rng=run_rng, init=init, progress=False)
+
+    def make_swarm(swarm_rng):
+        robots = calibration_swarm(int(config["n_robots"]), swarm_rng, v0, sigma)
+        return robots, RobotSwarmObjective(robots, feature=chosen_feature() if alg == "cpso" else None)
+
+    cell = run_cell(make_swarm, make_optimizer(alg), int(config["n_iterations"]), rng)
+    res, robots = cell.result, cell.robots
     h = res.history
     cur = "current_speed_mm_s" if alg == "sa" else "speed_mm_s"
     it = iteration_summary(h, cur)

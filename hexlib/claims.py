@@ -115,7 +115,7 @@ def block_configs(block: str, *, pool: str = "d1.0", sizes=FIG10_SIZES, w_group:
         out = [dict(algorithm="pso", n_robots=m, n_iter=20, label=f"pso{tag}"),
                dict(algorithm="pso", n_robots=m, n_iter=20, rand="scalar", label=f"pso[scalar rand]{tag}"),
                dict(algorithm="sa", n_robots=m, n_iter=100, label=f"sa{tag}"),
-               dict(algorithm="sa", n_robots=m, n_iter=100, sa_proposal="uniform", label=f"sa[uniform]{tag}")]
+               dict(algorithm="sa", n_robots=m, n_iter=100, proposal="uniform", label=f"sa[uniform]{tag}")]
     elif block == "indiv":
         out = [dict(algorithm="individual", n_robots=m, n_iter=20, label=f"individual{tag}"),
                dict(algorithm="population", n_robots=m, n_iter=20, label=f"population{tag}")]
@@ -190,7 +190,8 @@ def fresh_simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame
     iteration the swarm means of the current and best speed and the speed-class fractions.
     """
     from .calibration import iteration_summary
-    from .optimize import ClusteredParticleSwarm, ParticleSwarm, RobotSwarmObjective, SearchSpace, initial_positions
+    from .cells import make_optimizer, run_cell
+    from .optimize import RobotSwarmObjective
     from .studies import PAPER_SENSOR
     from .swarm import sample_swarm
 
@@ -200,15 +201,12 @@ def fresh_simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame
         raise ValueError(f"algorithm={algorithm!r}: valid values are 'pso' and 'cpso'")
     n = check_int(config["n_robots"], "n_robots", low=2)
     n_iter = check_int(config["n_iter"], "n_iter", low=1)
-    swarm_rng, init_rng, run_rng = rng.spawn(3)
-    robots = sample_swarm(n, swarm_rng)
-    init = initial_positions(SearchSpace(), n, init_rng)
-    if algorithm == "pso":
-        objective, opt = RobotSwarmObjective(robots), ParticleSwarm()
-    else:
-        objective = RobotSwarmObjective(robots, feature=PAPER_SENSOR)
-        opt = ClusteredParticleSwarm()
-    res = opt.run(objective, n_iter, rng=run_rng, init=init, progress=False)
+
+    def make_swarm(swarm_rng):
+        robots = sample_swarm(n, swarm_rng)
+        return robots, RobotSwarmObjective(robots, feature=PAPER_SENSOR if algorithm == "cpso" else None)
+
+    res = run_cell(make_swarm, make_optimizer(algorithm), n_iter, rng).result
     out = iteration_summary(res.history)
     out["n_groups"] = int(np.unique(res.groups_).size) if res.groups_ is not None else 1
     return out

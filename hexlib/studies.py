@@ -21,8 +21,8 @@ positions and returns one row per iteration with:
   down a slope at large diversity, notebook 08).
 
 Every algorithm gets the same budget: ``n_iter`` trials per robot, iteration 0 being the shared
-initial trial. The random stream of a cell is split as ``swarm, init, run = rng.spawn(3)`` in that
-order for every configuration, so for a given seed all configurations that use the same pool and
+initial trial. The random stream of a cell is split by :func:`hexlib.cells.run_cell` (swarm, start,
+run) in that order for every configuration, so for a given seed all configurations that use the same pool and
 swarm size optimise *the same robots from the same start* (paired comparisons).
 
 Configurations are flat dicts built by :func:`study_config` (so every sweep table has the same
@@ -39,31 +39,16 @@ from scipy import stats
 
 from ._validation import check_choice, check_generator, check_int, check_real
 from .atlas import CHANNEL_NAMES, AtlasObjective, load_atlas
+from .cells import ALGORITHMS, OPTIMIZERS, cell_streams, make_optimizer, run_cell
 from .landscape import FAST_MM_S, SLOW_MM_S
-from .optimize import (
-    BayesianSearch,
-    ClusteredParticleSwarm,
-    IndividualAlgorithm,
-    ParticleSwarm,
-    PopulationAlgorithm,
-    RandomSearch,
-    SearchSpace,
-    SimulatedAnnealing,
-    initial_positions,
-)
-from .optimize.annealing import PROPOSALS
-from .optimize.clustering import METHODS, NORMALIZATIONS
-from .optimize.cpso import GROUPINGS
-from .optimize.pso import RAND_MODES
+from .optimize import SearchSpace, initial_positions
 from .sensing import chosen_feature
 from .statistics import bootstrap_mean_ci, t_band, wilson_interval
 
-__all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "make_optimizer", "final_values",
+__all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "study_optimizer", "final_values",
            "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE", "run_study",
            "paired_table", "STUDY_VERSION", "initial_grouping_quality", "run_detail",
            "PAPER_SENSOR"]
-
-ALGORITHMS = ("pso", "cpso", "sa", "random", "individual", "population", "bayes")
 
 #: the project's sensing feature (:func:`hexlib.sensing.chosen_feature`) as the simulator measures it,
 #: and its atlas channel name
@@ -85,7 +70,7 @@ _DEFAULTS = dict(
     label=None, algorithm="pso", pool="d1.0", n_robots=50, n_iter=50, sensing="feature", noise_mm_s=0.0,
     w_swarm=0.4, w_self=0.2, w_inertia=0.1, w_group=0.8, max_group=10, recluster_every=None,
     grouping="cluster", cluster_method="tree_split", normalize="minmax", pack=True, rand="per_dimension",
-    sa_proposal="local",
+    proposal="local",
 )
 
 
@@ -100,45 +85,21 @@ def study_config(**kw) -> dict:
     check_int(c["n_robots"], "n_robots", low=1)
     check_int(c["n_iter"], "n_iter", low=1)
     check_real(c["noise_mm_s"], "noise_mm_s", low=0.0)
-    check_int(c["max_group"], "max_group", low=1)
-    if c["recluster_every"] is not None:
-        check_int(c["recluster_every"], "recluster_every", low=1)
-    check_choice(c["grouping"], "grouping", GROUPINGS)
-    check_choice(c["cluster_method"], "cluster_method", METHODS)
-    check_choice(c["normalize"], "normalize", NORMALIZATIONS)
-    check_choice(c["rand"], "rand", RAND_MODES)
-    check_choice(c["sa_proposal"], "sa_proposal", PROPOSALS)
-    if not isinstance(c["pack"], bool):
-        raise ValueError(f"pack={c['pack']!r}: valid values are True and False")
+    # the optimisers' parameters are validated by their own constructors, every one the table carries
+    for cls in OPTIMIZERS.values():
+        own = {k: c[k] for k in cls._param_names() if k in c}
+        if own:
+            cls(**own)
     if c["label"] is None:
         c["label"] = c["algorithm"] if c["algorithm"] != "cpso" else f"cpso[{c['sensing']}]"
     return c
 
 
-def make_optimizer(config: dict):
-    """The optimiser a configuration names, with its weights."""
-    a = config["algorithm"]
-    if a == "pso":
-        return ParticleSwarm(w_swarm=config["w_swarm"], w_self=config["w_self"], w_inertia=config["w_inertia"],
-                             rand=config["rand"])
-    if a == "cpso":
-        return ClusteredParticleSwarm(
-            w_swarm=config["w_swarm"], w_self=config["w_self"], w_inertia=config["w_inertia"],
-            w_group=config["w_group"], max_group=config["max_group"], w_ss=SENSING[config["sensing"]][1],
-            recluster_every=config["recluster_every"], grouping=config["grouping"],
-            method=config["cluster_method"], normalize=config["normalize"], pack=config["pack"],
-            rand=config["rand"])
-    if a == "sa":
-        return SimulatedAnnealing(proposal=config["sa_proposal"])
-    if a == "bayes":
-        return BayesianSearch()
-    if a == "random":
-        return RandomSearch()
-    if a == "individual":
-        return IndividualAlgorithm()
-    if a == "population":
-        return PopulationAlgorithm()
-    raise ValueError(f"algorithm={a!r}: valid values are {ALGORITHMS}")
+def study_optimizer(config: dict):
+    """The optimiser a study configuration names (:func:`hexlib.cells.make_optimizer`); CPSO's
+    sensing weight ``w_ss`` follows the configuration's sensing variant."""
+    extra = {"w_ss": SENSING[config["sensing"]][1]} if config["algorithm"] == "cpso" else {}
+    return make_optimizer(config["algorithm"], config, **extra)
 
 
 def study_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
@@ -165,9 +126,7 @@ def run_detail(config: dict, rng: np.random.Generator, simulator: bool = False):
     exactly the swarm, start and random stream of the cell with the same ``rng``."""
     check_generator(rng)
     config = study_config(**config)
-    swarm_rng, init_rng, run_rng = rng.spawn(3)
     atlas = load_atlas(config["pool"])
-    robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
     cpso = config["algorithm"] == "cpso"
     if simulator:
         from .atlas import pool_robots
@@ -177,16 +136,16 @@ def run_detail(config: dict, rng: np.random.Generator, simulator: bool = False):
         if cpso and config["sensing"] not in ("feature", "speed"):
             raise ValueError(f"simulator_cell: sensing={config['sensing']!r} is atlas-only; use 'feature' or 'speed'")
         pool = pool_robots(config["pool"])
-        feature = PAPER_SENSOR if cpso else None
-        objective = RobotSwarmObjective([pool[i] for i in robots], feature=feature)
-    else:
+
+    def make_swarm(swarm_rng):
+        robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
+        if simulator:
+            return robots, RobotSwarmObjective([pool[i] for i in robots], feature=PAPER_SENSOR if cpso else None)
         feature = SENSING[config["sensing"]][0] if cpso else None
-        objective = AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"])
-    optimizer = make_optimizer(config)
-    space = getattr(optimizer, "space", None) or SearchSpace()
-    init = initial_positions(space, objective.n_robots, init_rng)
-    res = optimizer.run(objective, config["n_iter"], rng=run_rng, init=init, progress=False)
-    return res, atlas, robots, objective
+        return robots, AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"])
+
+    cell = run_cell(make_swarm, study_optimizer(config), config["n_iter"], rng)
+    return cell.result, atlas, cell.robots, cell.objective
 
 
 def _scored_run(config, rng, simulator):
@@ -378,14 +337,13 @@ def initial_grouping_quality(config: dict, seed: int, base_seed: int | None = No
     config = study_config(**config)
     if config["algorithm"] != "cpso":
         raise ValueError("initial_grouping_quality needs algorithm='cpso'")
-    rng = cell_rng(DEFAULT_BASE_SEED if base_seed is None else base_seed, int(seed))
-    swarm_rng, init_rng, run_rng = rng.spawn(3)
+    streams = cell_streams(cell_rng(DEFAULT_BASE_SEED if base_seed is None else base_seed, int(seed)))
     atlas = load_atlas(config["pool"])
-    robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
+    robots = atlas.draw_swarm(config["n_robots"], streams.swarm)
     feature, w_ss = SENSING[config["sensing"]]
     objective = AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"])
-    x0 = initial_positions(SearchSpace(), objective.n_robots, init_rng)
-    ev = objective.evaluate(x0[:, 0], x0[:, 1], rng=run_rng, need_feature=True)
+    x0 = initial_positions(SearchSpace(), objective.n_robots, streams.start)
+    ev = objective.evaluate(x0[:, 0], x0[:, 1], rng=streams.run, need_feature=True)
     labels = cluster_with_max_group((ev.speed_mm_s, ev.feature), w_speed=1.0, w_sensing=w_ss,
                                     max_group=config["max_group"])
     land = atlas.speed_mm_s[robots].reshape(robots.size, -1)
@@ -408,7 +366,7 @@ def swarm_overlap(pool: str, n_robots: int, seeds) -> dict:
     for seed in seeds:
         from .sweep import DEFAULT_BASE_SEED, cell_rng
 
-        swarm_rng, _, _ = cell_rng(DEFAULT_BASE_SEED, int(seed)).spawn(3)
+        swarm_rng = cell_streams(cell_rng(DEFAULT_BASE_SEED, int(seed))).swarm
         sets.append(set(atlas.draw_swarm(int(n_robots), swarm_rng).tolist()))
     pairs = [len(a & b) / n_robots for i, a in enumerate(sets) for b in sets[i + 1:]]
     return {"pool": pool, "pool_valid": int(atlas.valid.sum()), "n_robots": int(n_robots), "swarms": len(sets),

@@ -30,11 +30,11 @@ is to split the stream with :meth:`numpy.random.Generator.spawn` in a fixed orde
 does not depend on the config, and draw the swarm first::
 
     def cell(config, rng):
-        swarm_rng, init_rng, run_rng = rng.spawn(3)     # same order for every config
-        swarm = BumpSwarm(config["n_robots"], rng=swarm_rng)         # same swarm per seed
-        init = initial_positions(SearchSpace(), swarm.n_robots, init_rng)  # same start
-        opt = ParticleSwarm() if config["algorithm"] == "pso" else ClusteredParticleSwarm()
-        res = opt.run(swarm, config["n_iterations"], rng=run_rng, init=init)
+        def make_swarm(swarm_rng):                      # same swarm per seed
+            swarm = BumpSwarm(config["n_robots"], rng=swarm_rng)
+            return None, swarm
+        # hexlib.cells.run_cell splits rng as swarm, start, run for every config: same start too
+        res = run_cell(make_swarm, make_optimizer(config["algorithm"]), config["n_iterations"], rng).result
         return {"final_mean_speed_mm_s": float(res.mean_speed_per_iteration().iloc[-1])}
 
 With this, the PSO and CPSO cells of seed 7 optimise the same swarm from the same initial

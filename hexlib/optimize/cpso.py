@@ -66,8 +66,10 @@ class ClusteredParticleSwarm(ParticleSwarm):
         Re-cluster every this many iterations; None = only at iteration 0 (paper).
     grouping : {"cluster", "random", "swarm"}
         The paper's clustering, or one of the two controls (module docstring).
-    linkage, n_clusters, distance_threshold, normalize, method, pack
+    linkage, n_clusters, distance_threshold, normalize, pack
         Passed to :func:`~hexlib.optimize.clustering.cluster_with_max_group`.
+    cluster_method : {"tree_split", "join"}
+        Its ``method``: the cut-and-split of the clustering tree, or the literal joining of closest pairs.
     rand : {"per_dimension", "scalar"}
         As for :class:`~hexlib.optimize.pso.ParticleSwarm` (also for the group term's ``r3``).
     feature : None, "foot_height" or callable
@@ -94,13 +96,13 @@ class ClusteredParticleSwarm(ParticleSwarm):
         v_max=None,
         space=None,
         grouping="cluster",
-        method="tree_split",
+        cluster_method="tree_split",
         pack=True,
         rand="per_dimension",
     ):
         super().__init__(w_swarm=w_swarm, w_self=w_self, w_inertia=w_inertia, v_max=v_max, space=space, rand=rand)
         self.grouping = check_choice(grouping, "grouping", GROUPINGS)
-        self.method = check_choice(method, "method", METHODS)
+        self.cluster_method = check_choice(cluster_method, "cluster_method", METHODS)
         if not isinstance(pack, (bool, np.bool_)):
             raise ValueError(f"pack must be True or False; got {pack!r}")
         self.pack = bool(pack)
@@ -165,7 +167,7 @@ class ClusteredParticleSwarm(ParticleSwarm):
                 n_clusters=self.n_clusters,
                 distance_threshold=self.distance_threshold,
                 normalize=self.normalize,
-                method=self.method,
+                method=self.cluster_method,
                 pack=self.pack,
                 return_details=True,
             )
