@@ -38,8 +38,7 @@ from .optimize.base import BaseSwarmOptimizer
 from .optimize.objective import SwarmObjective
 from .optimize.result import SwarmOptimizationResult
 
-__all__ = ["OPTIMIZERS", "ALGORITHMS", "CellRun", "CellStreams", "cell_streams", "make_optimizer",
-           "optimizer_parameters", "run_cell"]
+__all__ = ["OPTIMIZERS", "ALGORITHMS", "CellRun", "CellStreams", "cell_streams", "make_optimizer", "run_cell"]
 
 #: algorithm name -> optimiser class (the names of the study tables and of ``data/claims.toml``)
 OPTIMIZERS: dict[str, type[BaseSwarmOptimizer]] = {
@@ -52,11 +51,6 @@ OPTIMIZERS: dict[str, type[BaseSwarmOptimizer]] = {
     "bayes": BayesianSearch,
 }
 ALGORITHMS = tuple(OPTIMIZERS)
-
-
-def optimizer_parameters(algorithm: str) -> tuple[str, ...]:
-    """The constructor parameters of ``algorithm``'s optimiser (its own names)."""
-    return tuple(OPTIMIZERS[check_choice(algorithm, "algorithm", ALGORITHMS)]._param_names())
 
 
 def make_optimizer(algorithm: str, config: dict | None = None, **params) -> BaseSwarmOptimizer:
@@ -94,13 +88,13 @@ def cell_streams(rng: np.random.Generator) -> CellStreams:
 
 @dataclass(frozen=True)
 class CellRun:
-    """What one cell ran: the optimiser's result, the swarm maker's robots (whatever it returned as
-    their identity: pool indices or Robot objects), the objective and the shared start."""
+    """What one cell ran: the optimiser's result (its ``initial_positions()`` is the shared start), the
+    swarm maker's robots (whatever it returned as their identity: pool indices or Robot objects) and
+    the objective."""
 
     result: SwarmOptimizationResult
     robots: object
     objective: SwarmObjective
-    init: np.ndarray
 
 
 #: a swarm maker takes the cell's swarm stream and returns (robots, objective)
@@ -122,4 +116,4 @@ def run_cell(make_swarm: SwarmMaker, optimizer: BaseSwarmOptimizer, n_iterations
     robots, objective = make_swarm(streams.swarm)
     init = initial_positions(optimizer.space, objective.n_robots, streams.start)
     res = optimizer.run(objective, n_iterations, rng=streams.run, init=init, progress=False)
-    return CellRun(res, robots, objective, init)
+    return CellRun(res, robots, objective)

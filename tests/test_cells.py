@@ -7,7 +7,7 @@ import pytest
 
 import hexlib
 from hexlib import studies
-from hexlib.cells import ALGORITHMS, OPTIMIZERS, cell_streams, make_optimizer, optimizer_parameters, run_cell
+from hexlib.cells import ALGORITHMS, OPTIMIZERS, cell_streams, make_optimizer, run_cell
 from hexlib.optimize import BumpSwarm, ClusteredParticleSwarm, SearchSpace, initial_positions
 
 
@@ -21,7 +21,7 @@ def _sphere_maker(n=6):
 def test_registry_names_every_optimiser_once():
     assert set(ALGORITHMS) == {"pso", "cpso", "sa", "random", "individual", "population", "bayes"}
     assert len(set(OPTIMIZERS.values())) == len(OPTIMIZERS)
-    assert optimizer_parameters("cpso") == tuple(ClusteredParticleSwarm._param_names())
+    assert OPTIMIZERS["cpso"] is ClusteredParticleSwarm
 
 
 def test_make_optimizer_reads_only_the_declared_keys_under_their_own_names():
@@ -68,7 +68,7 @@ def test_same_seed_same_robots_and_start_whatever_the_optimiser():
     expected_init = initial_positions(SearchSpace(), 6, np.random.default_rng(5).spawn(3)[1])
     for r in runs.values():
         assert np.array_equal(r.robots, first.robots)
-        assert np.array_equal(r.init, expected_init)
+        assert np.array_equal(r.result.initial_positions(), expected_init)
         h = r.result.history
         assert np.array_equal(h[h["iteration"] == 0][["frequency_hz", "duty_cycle"]].to_numpy(), expected_init)
     # and the run is a plain optimiser run on the run stream
