@@ -17,7 +17,6 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 
 import hexlib
@@ -31,33 +30,6 @@ _spec.loader.exec_module(golden)
 SHORT, POINTS = golden.SHORT, golden.POINTS
 
 
-def _rule():
-    from hexlib.reproducibility import registration
-
-    return registration()["integrator_rule"]
-
-
-def ensemble_agreement() -> pd.DataFrame:
-    """Fast vs reference at the 14 points, each side the mean of the same 8 drive-start shifts
-    (tools/reference_golden.py), by the registered rule |diff| <= max(2 %, 0.05 mm/s, 3 combined SE)."""
-    rule = _rule()
-    ref = golden.members()
-    r = hexlib.nominal_robot()
-    f = np.array([p[0] for p in POINTS], float)
-    d = np.array([p[1] for p in POINTS])
-    fast = hexlib.walking_speed([r] * len(POINTS), f, d, ensemble=golden.ensemble(), return_details=True, **SHORT)
-    k = ref.shape[1]
-    ref_mean, ref_sd = ref.mean(axis=1), ref.std(axis=1, ddof=1)
-    se = np.sqrt(ref_sd**2 / k + fast.speed_se_mm_s**2)
-    tol = np.maximum.reduce([rule["rel"] * np.abs(ref_mean), np.full(len(f), rule["abs_mm_s"]), rule["n_se"] * se])
-    out = pd.DataFrame({"frequency_hz": f, "duty_cycle": d, "reference_mean_mm_s": ref_mean, "reference_sd_mm_s": ref_sd,
-                        "fast_mean_mm_s": fast.speed_mm_s, "fast_sd_mm_s": fast.speed_sd_mm_s,
-                        "difference_mm_s": fast.speed_mm_s - ref_mean, "tolerance_mm_s": tol})
-    out["chaotic"] = ref_sd > np.maximum(rule["rel"] * np.abs(ref_mean), rule["abs_mm_s"])
-    out["passes"] = np.abs(out["difference_mm_s"]) <= tol
-    return out
-
-
 def _report(tab):
     return "\n".join(f"{r.frequency_hz:6.0f} Hz D={r.duty_cycle:.1f}: ref {r.reference_mean_mm_s:7.3f} (sd {r.reference_sd_mm_s:.3f})"
                      f"  fast {r.fast_mean_mm_s:7.3f} (sd {r.fast_sd_mm_s:.3f})  diff {r.difference_mm_s:+.3f} "
@@ -67,7 +39,7 @@ def _report(tab):
 
 @functools.cache
 def _agreement():
-    return ensemble_agreement()
+    return golden.ensemble_agreement()
 
 
 # Measured 2026-12-16 with the ensembles of the golden file: the fast integrator at its default step is

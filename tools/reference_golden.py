@@ -105,6 +105,35 @@ def check_against(fresh, data: dict | None = None, member_ids=None):
                              stored_fingerprint=data.get("environment"), what="golden reference speeds", labels=labels)
 
 
+def ensemble_agreement(**settings):
+    """Fast vs reference at the 14 points, each side the mean of the same 8 drive-start shifts, by the
+    registered integrator rule |diff| <= max(2 %, 0.05 mm/s, 3 combined SE) (``settings``: extra
+    SimSettings fields for the fast side, e.g. ``dt_s``)."""
+    import numpy as np
+    import pandas as pd
+
+    import hexlib
+    from hexlib.reproducibility import registration
+
+    rule = registration()["integrator_rule"]
+    ref = members()
+    r = hexlib.nominal_robot()
+    f = np.array([p[0] for p in POINTS], float)
+    d = np.array([p[1] for p in POINTS])
+    fast = hexlib.walking_speed([r] * len(POINTS), f, d, ensemble=ensemble(), return_details=True,
+                                **{**SHORT, **settings})
+    k = ref.shape[1]
+    ref_mean, ref_sd = ref.mean(axis=1), ref.std(axis=1, ddof=1)
+    se = np.sqrt(ref_sd**2 / k + fast.speed_se_mm_s**2)
+    tol = np.maximum.reduce([rule["rel"] * np.abs(ref_mean), np.full(len(f), rule["abs_mm_s"]), rule["n_se"] * se])
+    out = pd.DataFrame({"frequency_hz": f, "duty_cycle": d, "reference_mean_mm_s": ref_mean, "reference_sd_mm_s": ref_sd,
+                        "fast_mean_mm_s": fast.speed_mm_s, "fast_sd_mm_s": fast.speed_sd_mm_s,
+                        "difference_mm_s": fast.speed_mm_s - ref_mean, "tolerance_mm_s": tol})
+    out["chaotic"] = ref_sd > np.maximum(rule["rel"] * np.abs(ref_mean), rule["abs_mm_s"])
+    out["passes"] = np.abs(out["difference_mm_s"]) <= tol
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--check", action="store_true", help="recompute and compare with the committed file")
