@@ -19,7 +19,6 @@ Conventions common to every optimizer
 from __future__ import annotations
 
 import inspect
-import time
 
 import numpy as np
 import pandas as pd
@@ -27,6 +26,7 @@ import pandas as pd
 from .._validation import auto_progress_allowed, check_generator, check_int, check_progress
 from .objective import SwarmObjective, as_objective
 from .result import HISTORY_COLUMNS, SwarmOptimizationResult
+from .session import SwarmSession
 from .space import SearchSpace
 
 __all__ = ["BaseSwarmOptimizer", "RunState"]
@@ -64,7 +64,7 @@ class _Progress:
             self.bar.close()
 
 
-class _History:
+class History:
     """Collects per-iteration arrays and builds the tidy history DataFrame."""
 
     def __init__(self, n_robots, extra_columns=()):
@@ -107,15 +107,14 @@ class _History:
 class RunState:
     """Mutable per-run state shared by the run loop and an algorithm's hooks.
 
-    The loop owns ``objective``, ``n_robots``, ``n_iterations``, ``rng`` and the personal
+    The loop owns ``n_robots``, ``n_iterations``, ``rng`` and the personal
     bests (``best_speed``, ``best_x``, and ``improved``: which robots improved at the latest
     evaluation); the hooks keep their own state as further attributes (PSO's unit
     positions and velocities, SA's chain, the optuna studies, ...).
     """
 
-    def __init__(self, objective, n_iterations, rng):
-        self.objective = objective
-        self.n_robots = objective.n_robots
+    def __init__(self, n_robots, n_iterations, rng):
+        self.n_robots = n_robots
         self.n_iterations = n_iterations
         self.rng = rng
         self.best_speed = None
@@ -126,22 +125,23 @@ class RunState:
 class BaseSwarmOptimizer:
     """Base class: owns configuration, validation and the run loop.
 
-    The loop (:meth:`_run`) is the same for every algorithm; the algorithm fills in hooks.
-    Per run, with ``state`` a :class:`RunState`::
+    The loop is the same for every algorithm and runs through an ask/tell session
+    (:class:`~hexlib.optimize.session.SwarmSession`, opened by :meth:`start`; :meth:`run` is that
+    session with the objective as the measurer). Per run, with ``state`` a :class:`RunState`::
 
         x = _start(state, x0, rng)                       # positions of iteration 0
         for k in 0 .. n_iterations - 1:
-            if k > 0: x = _propose(state, k, rng)        # positions to try
-            ev = evaluate(x)                             # one trial per robot
-            (update the personal bests: strictly faster replaces)
+            if k > 0: x = _propose(state, k, rng)        # positions to try (ask)
+            speeds = measured at x                       # one trial per robot (tell)
+            (update the personal bests: strictly faster replaces; a missing trial never does)
             columns = _update(state, k, x, ev, rng)      # the algorithm's reaction
-            history.record(k, x, ev.speed_mm_s, bests, **columns); progress.update()
+            history.record(k, x, speeds, bests, **columns); progress.update()
         result fields = {best_params, best_speed} | _finish(state)
 
     ``_update`` returns the extra keyword arguments of the history row (``group``,
-    ``accepted``, the ``_extra_columns``). Random numbers are drawn from ``rng`` only
-    inside the hooks and the evaluation, in this order, so each algorithm's draw order
-    is fixed by its hooks.
+    ``accepted``, the ``_extra_columns``); ``_missing_speed`` says what it reacts to when
+    trials were not measured. Random numbers are drawn from ``rng`` only inside the hooks
+    and the evaluation, in this order, so each algorithm's draw order is fixed by its hooks.
     """
 
     #: columns appended to the history by this algorithm
@@ -202,51 +202,30 @@ class BaseSwarmOptimizer:
         objective = self._prepare_objective(swarm)
         n = objective.n_robots
         x0 = self._initial(init, n, rng)
-        history = _History(n, self._extra_columns)
-        start_count = objective.count
         bar = _Progress(progress, n_iterations, type(self).__name__)
-        t0 = time.perf_counter()
         try:
-            out = self._run(objective, n_iterations, rng, x0, history, bar)
+            # the ask/tell loop with the objective as the measurer (hexlib.optimize.session)
+            session = SwarmSession(self, n, n_iterations, rng, x0, bar=bar)
+            while not session.done:
+                x = session.positions()
+                session.tell_evaluation(self._evaluate(objective, x, rng, need_feature=session.needs_feature))
         finally:
             bar.close()
-        wall = time.perf_counter() - t0
-        return SwarmOptimizationResult(
-            algorithm=type(self).__name__,
-            config=self.get_params(),
-            history=history.frame(),
-            best_params_=out["best_params"],
-            best_speed_mm_s_=out["best_speed"],
-            n_trials_=int(objective.count - start_count),
-            n_iterations=n_iterations,
-            space=self.space,
-            groups_=out.get("groups"),
-            clustering_=out.get("clustering"),
-            wall_time_s=wall,
-            extra=out.get("extra", {}),
-        )
+        return session.result()
 
-    def _run(self, objective, n_iterations, rng, x0, history, bar):
-        """The shared run loop (class docstring); returns the result fields."""
-        state = RunState(objective, n_iterations, rng)
-        x = self._start(state, x0, rng)
-        for k in range(n_iterations):
-            if k > 0:
-                x = self._propose(state, k, rng)
-            ev = self._evaluate(objective, x, rng, need_feature=self._needs_feature(k))
-            speed = ev.speed_mm_s
-            if k == 0:
-                state.best_speed, state.best_x = speed.copy(), x.copy()
-                state.improved = np.ones(state.n_robots, dtype=bool)
-            else:
-                state.improved = speed > state.best_speed
-                state.best_speed, state.best_x = update_personal_best(state.best_speed, state.best_x, speed, x)
-            columns = self._update(state, k, x, ev, rng)
-            history.record(k, x, speed, state.best_speed, state.best_x, **(columns or {}))
-            bar.update()
-        out = {"best_params": state.best_x, "best_speed": state.best_speed}
-        out.update(self._finish(state))
-        return out
+    def start(self, n_robots, n_iterations=None, *, rng, init=None, robot_ids=None) -> SwarmSession:
+        """Open an ask/tell run over ``n_robots`` robots measured from outside (a real swarm).
+
+        ``rng`` is the only source of the algorithm's randomness, as in :meth:`run`; ``init`` the shared
+        start as there; ``robot_ids`` names the robots (default 0..n-1). See
+        :mod:`hexlib.optimize.session` for the asking, telling and the rule for missing measurements.
+        """
+        if n_iterations is None:
+            n_iterations = self._default_n_iterations()
+        n_iterations = check_int(n_iterations, "n_iterations", low=1)
+        n = check_int(n_robots, "n_robots", low=1)
+        check_generator(rng)
+        return SwarmSession(self, n, n_iterations, rng, self._initial(init, n, rng), robot_ids=robot_ids)
 
     # ----------------------------------------------------------------- hooks
     def _start(self, state, x0, rng):
@@ -260,6 +239,11 @@ class BaseSwarmOptimizer:
     def _needs_feature(self, iteration):
         """Whether the evaluation of ``iteration`` must measure the sensing feature."""
         return False
+
+    def _missing_speed(self, state, k, speed, missing):
+        """The speeds the algorithm reacts to when some trials of iteration ``k`` were not measured
+        (``missing``): by default slower than any trial (see :mod:`hexlib.optimize.session`)."""
+        return np.where(missing, -np.inf, speed)
 
     def _update(self, state, k, x, ev, rng):
         """React to the evaluation ``ev`` of ``x`` at iteration ``k`` (personal bests already

@@ -81,4 +81,7 @@ class BayesianSearch(BaseSwarmOptimizer):
 
     def _update(self, state, k, x, ev, rng):
         for study, t, vi in zip(state.studies, state.trials, ev.speed_mm_s):
-            study.tell(t, float(vi))
+            if np.isfinite(vi):
+                study.tell(t, float(vi))
+            else:  # a missing measurement (hexlib.optimize.session): optuna's failed trial
+                study.tell(t, state=_optuna().trial.TrialState.FAIL)

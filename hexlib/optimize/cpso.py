@@ -158,8 +158,9 @@ class ClusteredParticleSwarm(ParticleSwarm):
 
     def _after_evaluation(self, state, iteration, ev, best_v, best_u):
         if self._is_cluster_iteration(iteration):
+            speed, feature = _impute_missing(ev.speed_mm_s, ev.feature)
             details = cluster_with_max_group(
-                (ev.speed_mm_s, ev.feature),
+                (speed, feature),
                 w_speed=self.w_sp,
                 w_sensing=self.w_ss,
                 max_group=self.max_group,
@@ -177,13 +178,13 @@ class ClusteredParticleSwarm(ParticleSwarm):
                 state.labels = details.labels[state.rng.permutation(details.labels.shape[0])]
             else:
                 state.labels = np.zeros(details.labels.shape[0], dtype=np.int64)
-            feat = np.asarray(ev.feature, dtype=float)
+            feat = np.asarray(feature, dtype=float)
             feat = feat[:, None] if feat.ndim == 1 else feat
             n = ev.speed_mm_s.shape[0]
             rec = {
                 "iteration": np.full(n, iteration, dtype=np.int64),
                 "robot": np.arange(n, dtype=np.int64),
-                "speed_mm_s": ev.speed_mm_s,
+                "speed_mm_s": speed,
             }
             for j in range(feat.shape[1]):
                 suffix = "" if feat.shape[1] == 1 else f"_{j}"
@@ -210,3 +211,23 @@ class ClusteredParticleSwarm(ParticleSwarm):
             "groups": state.labels.copy(),
             "clustering": pd.concat(state.clusterings, ignore_index=True),
         }
+
+
+def _impute_missing(speed, feature):
+    """A robot without a measured speed or feature clusters at the median of the measured robots
+    (hexlib.optimize.session); measured values pass unchanged (the same arrays when none is missing)."""
+    speed = np.asarray(speed, dtype=float)
+    feature = None if feature is None else np.asarray(feature, dtype=float)
+    bad = ~np.isfinite(speed)
+    if feature is not None:
+        fbad = ~np.isfinite(feature) if feature.ndim == 1 else ~np.isfinite(feature).all(axis=1)
+        bad = bad | fbad
+    if not bad.any():
+        return speed, feature
+    if bad.all():
+        raise ValueError("no robot of this clustering iteration was measured (speed and feature): nothing to cluster on")
+    speed = np.where(bad, np.median(speed[~bad]), speed)
+    if feature is not None:
+        med = np.median(feature[~bad], axis=0)
+        feature = np.where(bad if feature.ndim == 1 else bad[:, None], med, feature)
+    return speed, feature

@@ -43,6 +43,16 @@ class FiniteDifferenceOptimizer(BaseSwarmOptimizer):
         self.max_step = None if ms is None else tuple(ms)
         self.space = check_space(space)
 
+    def _missing_speed(self, state, k, speed, missing):
+        """A missing trial carries no slope: the robot's previous speed, on its first trial the median
+        of the robots measured in the iteration (equal values, so no slope; 0 if none was measured)."""
+        measured = speed[~missing]
+        fill = float(np.median(measured)) if measured.size else 0.0
+        prev = getattr(state, "v", None)
+        if prev is not None:
+            fill = np.where(np.isfinite(prev), prev, fill)
+        return np.where(missing, fill, speed)
+
     def _slope_step(self, dv, dx):
         """alpha * dv/dx per parameter with the division guard and optional cap."""
         dv = np.asarray(dv, float)[:, None] * np.ones_like(dx)
