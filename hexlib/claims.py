@@ -33,12 +33,12 @@ from scipy import stats
 from ._validation import check_generator, check_int
 from .params import DATA_DIR
 from .sensing import feature_stamp
-from .statistics import t_interval
+from .statistics import paired_difference, t_interval
 
 __all__ = ["CLAIMS_FILE", "SEEDS", "SIZES", "W_GROUPS", "DIVERSITY_POOLS", "load_claims", "block_configs",
            "run_block", "fresh_simulator_cell", "simulator_digest", "load_simulator_table", "sa_acceptance",
            "group_sizes", "settling_iteration", "holm", "best_group_weight", "judge", "StaleClaimsError", "differences",
-           "curves", "size_summary", "final_summary", "sa_pso_ratios"]
+           "curves", "size_summary", "final_summary", "sa_pso_ratios", "amendment2_verdict"]
 
 CLAIMS_FILE = DATA_DIR / "claims.toml"
 CLAIMS_DIR = DATA_DIR / "claims"
@@ -321,10 +321,9 @@ def _at(table, label, iteration, metric="mean_speed_mm_s"):
 def _paired(table, a, b, iteration, metric="mean_speed_mm_s"):
     """b - a per seed (paired), mean with t CI and one-sided p for mean > 0."""
     xa, xb = _at(table, a, iteration, metric), _at(table, b, iteration, metric)
-    d = (xb - xa).dropna().to_numpy()
-    m, lo, hi = _t(d)
-    p = float(stats.ttest_1samp(d, 0.0, alternative="greater").pvalue) if np.std(d) > 0 else np.nan
-    return dict(estimate=m, ci_lo=lo, ci_hi=hi, p_raw=p, n=int(d.size), mean_a=float(xa.mean()), mean_b=float(xb.mean()))
+    r = paired_difference((xb - xa).dropna().to_numpy())
+    return dict(estimate=r.mean, ci_lo=r.ci_lo, ci_hi=r.ci_hi, p_raw=r.p_greater, n=r.n, mean_a=float(xa.mean()),
+                mean_b=float(xb.mean()))
 
 
 def _curve(table, label, metric="mean_speed_mm_s"):
@@ -598,6 +597,29 @@ def _verdict(r) -> str:
             return "reproduced"
         return "contradicted" if r.ci_hi < 0 else "not reproduced"
     raise ValueError(f"unknown decision rule {d!r}")
+
+
+def amendment2_verdict(diff, p_holm: float, *, margin: float, alpha: float = 0.05) -> str:
+    """Amendment 2's rule (data/claims.toml ``[amendment_2] rule`` and ``precedence``) for one swarm size.
+
+    ``diff``: the :class:`hexlib.statistics.PairedDifference` of CPSO - PSO over the registered swarms
+    (its 95 % t interval); ``p_holm``: its one-sided p-value (mean > 0) after Holm over the family;
+    ``margin``: the TOST equivalence margin. The first outcome that holds, in this order: "reproduced"
+    (p_holm < alpha), "contradicted" (the 95 % CI lies below 0), "equivalent" (TOST at alpha against
+    +-margin), "inconclusive".
+    """
+    if diff.margin != margin:
+        raise ValueError(f"the paired difference was computed with margin {diff.margin}, the rule's is {margin}: "
+                         "recompute it with paired_difference(d, margin=...)")
+    if not np.isfinite(p_holm) or not 0.0 <= p_holm <= 1.0:
+        raise ValueError(f"p_holm={p_holm!r}: expected a p-value in [0, 1]")
+    if p_holm < alpha:
+        return "reproduced"
+    if diff.ci_hi < 0.0:
+        return "contradicted"
+    if diff.equivalent(alpha):
+        return "equivalent"
+    return "inconclusive"
 
 
 # ------------------------------------------------------------------------------------------------ CLI

@@ -5,12 +5,16 @@
 * :func:`wilson_interval` - a proportion's Wilson score interval (``scipy.stats.binomtest``);
 * :func:`bootstrap_mean_ci` - percentile bootstrap interval of a mean (``scipy.stats.bootstrap``);
 * :func:`iterations_to_steady_state` - when a trace settles; :func:`sign_flips` - how often it zig-zags;
-* :func:`partial_spearman` - rank correlation of two variables with a third partialled out.
+* :func:`partial_spearman` - rank correlation of two variables with a third partialled out;
+* :func:`paired_difference` - the one paired comparison of the project (b - a over paired units): mean,
+  Student-t interval, one- and two-sided t tests, the Wilcoxon test, TOST against an equivalence
+  margin (two one-sided t tests) and, with a generator, a bootstrap interval and P(b beats a).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import stats
@@ -18,7 +22,7 @@ from scipy import stats
 from ._validation import check_generator, check_int, check_real
 
 __all__ = ["t_interval", "t_band", "wilson_interval", "bootstrap_mean_ci", "iterations_to_steady_state", "sign_flips",
-           "partial_spearman"]
+           "partial_spearman", "paired_difference", "PairedDifference"]
 
 
 def _level(level):
@@ -112,3 +116,64 @@ def partial_spearman(x, y, z) -> float:
     r_xz = stats.spearmanr(x, z).statistic
     r_yz = stats.spearmanr(y, z).statistic
     return float((r_xy - r_xz * r_yz) / np.sqrt((1 - r_xz**2) * (1 - r_yz**2)))
+
+
+@dataclass(frozen=True)
+class PairedDifference:
+    """What :func:`paired_difference` measured; NaN where a statistic is undefined (see there)."""
+
+    n: int
+    mean: float                 # mean of d = b - a
+    ci_lo: float                # Student-t interval of the mean at ``level``
+    ci_hi: float
+    sd: float                   # SD of d (ddof 1)
+    p_greater: float            # one-sided t test, mean > 0
+    p_two_sided: float          # two-sided t test, mean != 0
+    p_wilcoxon: float           # two-sided Wilcoxon signed-rank test
+    margin: float | None = None  # TOST equivalence margin (same units as d)
+    p_tost: float = math.nan    # max of the two one-sided tests against -margin and +margin
+    boot_lo: float = math.nan   # percentile bootstrap interval of the mean (with a generator)
+    boot_hi: float = math.nan
+    wins: int = 0               # units with d > 0
+    level: float = 0.95
+
+    def equivalent(self, alpha: float = 0.05) -> bool:
+        """TOST at ``alpha``: both one-sided tests reject, i.e. the (1 - 2 alpha) interval lies inside the margin."""
+        return self.margin is not None and bool(self.p_tost < alpha)
+
+
+def paired_difference(d, *, level: float = 0.95, margin: float | None = None, rng: np.random.Generator | None = None,
+                      n_boot: int = 10000) -> PairedDifference:
+    """The paired comparison of the project over units (swarms) with differences ``d = b - a``.
+
+    t statistics are undefined for a single unit and for constant differences (every p is then NaN; the
+    interval is NaN or of zero width), the Wilcoxon test when every difference is zero; with ``margin`` the TOST p-value is the
+    larger of the one-sided t tests of mean > -margin and mean < +margin; with ``rng`` a percentile
+    bootstrap interval of the mean is drawn from it.
+    """
+    level = _level(level)
+    d = np.asarray(d, float).ravel()
+    if d.size == 0:
+        raise ValueError("paired_difference needs at least one paired unit, got none")
+    if not np.all(np.isfinite(d)):
+        raise ValueError(f"paired differences hold {int((~np.isfinite(d)).sum())} non-finite values: drop unpaired units first")
+    m, lo, hi = t_interval(d, level)
+    varies = d.size > 1 and np.std(d) > 0
+    p_g = float(stats.ttest_1samp(d, 0.0, alternative="greater").pvalue) if varies else math.nan
+    p_2 = float(stats.ttest_1samp(d, 0.0).pvalue) if varies else math.nan
+    # Wilcoxon signed-rank drops zero differences; undefined when every difference is zero
+    p_w = float(stats.wilcoxon(d).pvalue) if np.any(d != 0) else math.nan
+    p_tost = math.nan
+    if margin is not None:
+        margin = check_real(margin, "margin", low=0.0, low_open=True)
+        if varies:
+            p_lo = stats.ttest_1samp(d, -margin, alternative="greater").pvalue
+            p_hi = stats.ttest_1samp(d, margin, alternative="less").pvalue
+            p_tost = float(max(p_lo, p_hi))
+    b_lo = b_hi = math.nan
+    if rng is not None:
+        b_lo, b_hi = bootstrap_mean_ci(d, rng, n_boot, level)
+    sd = float(np.std(d, ddof=1)) if d.size > 1 else math.nan
+    return PairedDifference(n=int(d.size), mean=m, ci_lo=lo, ci_hi=hi, sd=sd, p_greater=p_g,
+                            p_two_sided=p_2, p_wilcoxon=p_w, margin=margin, p_tost=p_tost, boot_lo=b_lo, boot_hi=b_hi,
+                            wins=int((d > 0).sum()), level=level)

@@ -35,7 +35,6 @@ import math
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from ._validation import check_choice, check_generator, check_int, check_real
 from .atlas import CHANNEL_NAMES, AtlasObjective, load_atlas
@@ -43,7 +42,7 @@ from .cells import ALGORITHMS, OPTIMIZERS, cell_streams, make_optimizer, run_cel
 from .landscape import FAST_MM_S, SLOW_MM_S
 from .optimize import SearchSpace, initial_positions
 from .sensing import chosen_feature
-from .statistics import bootstrap_mean_ci, t_band, wilson_interval
+from .statistics import paired_difference, t_band, wilson_interval
 
 __all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "study_optimizer", "final_values",
            "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE", "run_study",
@@ -237,19 +236,15 @@ def paired_comparison(table: pd.DataFrame, metric: str, a: str, b: str, *, rng: 
     if len(pair) < 2:
         raise ValueError(f"need at least 2 paired seeds, got {len(pair)}")
     d = (pair[b] - pair[a]).to_numpy()
-    lo, hi = bootstrap_mean_ci(d, rng, n_boot, level)
-    # Wilcoxon signed-rank drops zero differences; undefined when every difference is zero
-    p_w = float(stats.wilcoxon(d).pvalue) if np.any(d != 0) else math.nan
-    p_t = float(stats.ttest_1samp(d, 0.0).pvalue) if np.std(d) > 0 else math.nan
-    wins = int((d > 0).sum())
-    wl, wh = wilson_interval(wins, d.size, level)
+    r = paired_difference(d, level=level, rng=rng, n_boot=n_boot)
+    wl, wh = wilson_interval(r.wins, r.n, level)
     return {
-        "metric": metric, "a": a, "b": b, "n_seeds": int(d.size),
+        "metric": metric, "a": a, "b": b, "n_seeds": r.n,
         "mean_a": float(pair[a].mean()), "mean_b": float(pair[b].mean()),
-        "mean_diff": float(d.mean()), "ci_lo": lo, "ci_hi": hi,
-        "rel_diff": float(d.mean() / pair[a].mean()) if pair[a].mean() != 0 else math.nan,
-        "p_wilcoxon": p_w, "p_ttest": p_t,
-        "prob_b_better": wins / d.size, "prob_ci_lo": wl, "prob_ci_hi": wh,
+        "mean_diff": r.mean, "ci_lo": r.boot_lo, "ci_hi": r.boot_hi,
+        "rel_diff": float(r.mean / pair[a].mean()) if pair[a].mean() != 0 else math.nan,
+        "p_wilcoxon": r.p_wilcoxon, "p_ttest": r.p_two_sided,
+        "prob_b_better": r.wins / r.n, "prob_ci_lo": wl, "prob_ci_hi": wh,
     }
 
 

@@ -151,3 +151,22 @@ def test_fresh_simulator_cell_is_seeded_and_the_committed_table_is_checked(tmp_p
         C.load_simulator_table(tmp_path)
     (tmp_path / "fig10_simulator_digest.txt").write_text(C.simulator_digest() + "\nsensing_feature z_L3_340\n")
     assert len(C.load_simulator_table(tmp_path)) == 2
+
+
+def test_amendment2_verdict_outcomes_and_precedence():
+    """The four outcomes of amendment 2's rule, in the registered precedence."""
+    from hexlib.claims import amendment2_verdict
+    from hexlib.statistics import paired_difference
+
+    rng = np.random.default_rng(2)
+    m = 0.15
+    assert amendment2_verdict(paired_difference(rng.normal(0.3, 0.9, 700), margin=m), 0.001, margin=m) == "reproduced"
+    assert amendment2_verdict(paired_difference(rng.normal(-0.4, 0.9, 700), margin=m), 0.9, margin=m) == "contradicted"
+    assert amendment2_verdict(paired_difference(rng.normal(0.0, 0.9, 700), margin=m), 0.5, margin=m) == "equivalent"
+    assert amendment2_verdict(paired_difference(rng.normal(0.1, 0.9, 20), margin=m), 0.3, margin=m) == "inconclusive"
+    # below 0 and inside the margin at once: contradicted comes first
+    both = paired_difference(rng.normal(-0.05, 0.2, 2000), margin=m)
+    assert both.ci_hi < 0 and both.equivalent()
+    assert amendment2_verdict(both, 1.0, margin=m) == "contradicted"
+    with pytest.raises(ValueError, match="margin"):
+        amendment2_verdict(paired_difference([0.1, 0.2, 0.3]), 0.5, margin=m)
