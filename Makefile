@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv lock verify test-unit lint reproduce publish test test-slow golden bench lab clean atlas calibration citation claims
+.PHONY: help venv lock verify test-unit lint reproduce publish test test-slow golden bench lab clean atlas calibration citation claims book
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -150,6 +150,10 @@ reproduce: $(EXECUTED) $(HTML) | $(STAMP) ## Execute all notebooks/NN_*.ipynb in
 	$(BIN)/python tools/results_tables.py
 	$(BIN)/python tools/reproduction_report.py
 	$(BIN)/python tools/make_index.py --html-dir build/html --notebook-dir build/notebooks --fallback-dir notebooks
+	$(BIN)/python tools/make_book.py
+
+book: $(STAMP) ## Build the book of the executed notebooks (Jupyter Book, offline) -> build/book/_build/html/index.html
+	$(BIN)/python tools/make_book.py
 
 verify: $(STAMP) ## Print the reproduction report (regenerated tables vs git HEAD); exit 1 if a verdict changed
 	$(BIN)/python tools/reproduction_report.py --print --strict

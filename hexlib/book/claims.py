@@ -148,3 +148,69 @@ def verdict_table(judged: pd.DataFrame) -> pd.DataFrame:
     """The columns a reader needs, in the order of the claims file."""
     cols = ["claim", "size", "paper", "ours", "rule", "p_holm", "overlap", "verdict"]
     return judged[cols].rename(columns={"p_holm": "p (Holm)", "overlap": "swarm overlap"})
+
+
+#: one short name per claim of data/claims.toml, for tables and the landing page (the rule stays in the file)
+CLAIM_TITLES = {
+    "pso_level_200": "PSO swarm mean ~3.55 mm/s (calibration target)",
+    "cpso_gain_fig10": "CPSO beats PSO (Fig. 10)",
+    "cpso_sensing_helps": "the sensing feature is why CPSO gains",
+    "flat_by_10": "PSO and CPSO flat by iteration 10",
+    "speed_classes": "slow and fast robots both occur",
+    "pso_vs_sa": "PSO ends within 30 % of single-robot SA",
+    "sa_acceptance": "SA accepts ~20 of 100 steps",
+    "pso_settling_50": "PSO stable after ~6 iterations (50 robots)",
+    "more_robots_fewer_iterations": "more robots need fewer iterations",
+    "individual_unstable": "the Individual algorithm is unstable",
+    "population_slight_gain": "the Population algorithm gains slightly",
+    "diversity_hurts_pso": "diversity hurts PSO",
+}
+#: badge colour of each verdict (the landing page's CSS classes are verdict-<word>)
+VERDICT_COLOURS = {"reproduced": "#1a7f37", "not reproduced": "#9a6700", "not shown": "#6e7781",
+                   "contradicted": "#cf222e", "reported": "#0969da", "equivalent": "#8250df", "inconclusive": "#6e7781"}
+
+
+def answer_summary(claims: pd.DataFrame) -> dict:
+    """The answer first, from notebook 13's verdict table (``13_claims.csv``): the confirmatory claims
+    reproduced and not (one entry per claim, by its claim-level verdict), the verdict counts, and the
+    CPSO - PSO estimates with their CIs at each swarm size; texts for the README and the book."""
+    conf = claims[claims["role"] == "confirmatory"]
+    by_claim = conf.drop_duplicates("claim").set_index("claim")["claim_verdict"]
+    title = {c: CLAIM_TITLES.get(c, c.replace("_", " ")) for c in by_claim.index}
+    reproduced = [title[c] for c, v in by_claim.items() if v == "reproduced"]
+    contradicted = [title[c] for c, v in by_claim.items() if v == "contradicted"]
+    other = [title[c] for c, v in by_claim.items() if v not in ("reproduced", "contradicted")]
+    gain = claims[claims["claim"] == "cpso_gain_fig10"]
+    rows = [dict(size=str(r.size), estimate=float(r.estimate), ci_lo=float(r.ci_lo), ci_hi=float(r.ci_hi),
+                 verdict=str(r.verdict)) for r in gain.itertuples()]
+
+    def _g(r):
+        where = (f"{r['size'].split()[0]} robots, simulator in the loop (exploratory)" if "simulator" in r["size"]
+                 else f"{r['size']} robots")
+        return f"{r['estimate']:+.2f} mm/s [{r['ci_lo']:+.2f}, {r['ci_hi']:+.2f}] at {where}"
+
+    tab = [r for r in rows if "simulator" not in r["size"]]
+    verdicts = {r["verdict"] for r in tab}
+    if verdicts == {"reproduced"}:
+        head = "Yes"
+    elif "reproduced" in verdicts:
+        head = "At some sizes: " + ", ".join(f"{r['verdict']} at {r['size']} robots" for r in tab)
+    elif "contradicted" in verdicts:
+        head = "No: " + ", ".join(f"{r['verdict']} at {r['size']} robots" for r in tab)
+    else:
+        head = "Not shown"
+    answer = f"Does CPSO beat PSO? {head}: CPSO - PSO " + "; ".join(_g(r) for r in rows) + "."
+    from ..paper import value
+
+    paper = round(value("fig10.cpso_mean_mm_s") - value("fig10.pso_mean_mm_s"), 6)
+    if tab and all(r["ci_lo"] < 0.0 < paper < r["ci_hi"] for r in tab):
+        answer += (f" The tabulated CIs hold both 0 and the paper's +{paper:g} mm/s: these swarms cannot tell them apart;"
+                   " the powered test of amendment 2 (data/claims.toml) decides it.")
+    lines = [
+        f"Reproduced ({len(reproduced)} of {len(by_claim)} confirmatory claims): {'; '.join(reproduced) or 'none'}.",
+        f"Not reproduced ({len(contradicted) + len(other)}): contradicted, {'; '.join(contradicted) or 'none'}; "
+        f"not reproduced or not shown, {'; '.join(other) or 'none'}.",
+        answer,
+    ]
+    counts = conf.drop_duplicates("claim")["claim_verdict"].value_counts().to_dict()
+    return {"lines": lines, "counts": counts, "gain": rows, "titles": title}

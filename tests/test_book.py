@@ -1,0 +1,96 @@
+"""The book (tools/make_book.py, Jupyter Book 1): built from the committed notebooks, its landing page
+opens with the answer and a figure in a real headless browser, and every internal link resolves."""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+class _Refs(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.refs = []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        for key in ("href", "src"):
+            if tag in ("a", "img", "link", "script") and a.get(key):
+                self.refs.append(a[key])
+
+
+@pytest.fixture(scope="module")
+def book(tmp_path_factory):
+    out = tmp_path_factory.mktemp("book")
+    subprocess.run([sys.executable, str(ROOT / "tools" / "make_book.py"), "--notebooks", str(ROOT / "notebooks"),
+                    "--out", str(out)], check=True, cwd=ROOT, capture_output=True)
+    return out / "_build" / "html"
+
+
+def test_every_internal_link_resolves(book):
+    # the pages (the theme's own template fragments under _static/ are not pages)
+    pages = sorted(p for p in book.rglob("*.html") if "_static" not in p.relative_to(book).parts)
+    notebooks = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+    assert len(pages) >= len(notebooks) + 1
+    for nb in notebooks:
+        assert (book / "notebooks" / f"{nb.stem}.html").exists(), f"no page for {nb.name}"
+    broken = []
+    for page in pages:
+        p = _Refs()
+        p.feed(page.read_text(errors="replace"))
+        for ref in p.refs:
+            u = urlparse(ref)
+            if u.scheme or ref.startswith(("#", "mailto:", "data:")):
+                continue
+            target = (page.parent / unquote(u.path)).resolve()
+            if not target.exists():
+                broken.append(f"{page.relative_to(book)} -> {ref}")
+    assert not broken, "broken links:\n" + "\n".join(broken[:20])
+
+
+def test_landing_page_states_the_answer_from_the_verdicts(book):
+    from hexlib.book.claims import answer_summary
+
+    text = (book / "index.html").read_text()
+    s = answer_summary(pd.read_csv(ROOT / "data" / "results" / "13_claims.csv"))
+    for line in s["lines"]:
+        assert line.split(":")[0] in text
+    assert "13_fig10_bands.png" in text and "<details>" in text and 'class="badge"' in text
+
+
+@pytest.mark.skipif(CHROMIUM is None and os.environ.get("HEXLIB_REQUIRE_BROWSER") != "1",
+                    reason="Chromium not installed (Debian package chromium; CI installs it)")
+def test_first_screen_holds_the_answer_and_a_figure(book, tmp_path):
+    """Rendered at 1280 x 900 in headless Chromium: the answer block and the Fig. 10 image start within
+    the first screen (their top edges, measured by the page's own layout)."""
+    assert CHROMIUM, "HEXLIB_REQUIRE_BROWSER=1 but no chromium on PATH"
+    probe = tmp_path / "probe.html"
+    index = (book / "index.html").read_text()
+    script = """<script>window.addEventListener('load', () => {
+      const a = document.querySelector('.answer'), f = document.querySelector('img[src*="13_fig10_bands"]');
+      document.title = 'TOPS ' + (a ? a.getBoundingClientRect().top : -1) + ' ' + (f ? f.getBoundingClientRect().top : -1)
+        + ' ' + (f && f.complete ? f.naturalWidth : 0);
+    });</script>"""
+    probe.write_text(index.replace("</body>", script + "</body>"))
+    shutil.copy(probe, book / "probe.html")
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={tmp_path / 'profile'}", "--allow-file-access-from-files", "--window-size=1280,900",
+             "--virtual-time-budget=5000"]
+    dom = subprocess.run([CHROMIUM, *flags, "--dump-dom", (book / "probe.html").as_uri()], capture_output=True,
+                         text=True, timeout=120).stdout
+    m = re.search(r"<title>TOPS (-?[\d.]+) (-?[\d.]+) (\d+)</title>", dom)
+    assert m, "the probe did not run: " + dom[:300]
+    answer_top, figure_top, width = float(m.group(1)), float(m.group(2)), int(m.group(3))
+    assert 0 <= answer_top < 900 and 0 <= figure_top < 900, (answer_top, figure_top)
+    assert width > 0, "the figure did not load"
