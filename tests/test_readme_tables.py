@@ -35,3 +35,15 @@ def test_findings_block_covers_every_study():
     assert studies == {"07", "08", "09", "10", "11", "12", "13"}, studies
     # every finding carries an interval, or says plainly that it has none
     assert all("[" in line or "no CI" in line for line in rows)
+
+
+def test_readme_pool_sizes_are_the_registered_pools():
+    """The README's list of atlas pools states every pool of hexlib.atlas.POOLS with its size."""
+    import re
+
+    from hexlib.atlas import POOLS
+
+    text = (ROOT / "README.md").read_text()
+    block = text.split("<!-- pools:start -->", 1)[1].split("<!-- pools:end -->", 1)[0]
+    said = {p: int(n) for p, n in re.findall(r"`([^`]+)`\s+(\d+)\s+robots?", block)}
+    assert said == {pool: n for pool, (_, n, _) in POOLS.items()}
