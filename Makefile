@@ -149,8 +149,8 @@ reproduce: $(EXECUTED) $(HTML) | $(STAMP) ## Execute all notebooks/NN_*.ipynb in
 	@if [ -z "$(NOTEBOOKS)" ]; then echo "reproduce: no notebooks matching notebooks/[0-9][0-9]_*.ipynb yet"; fi
 	$(BIN)/python tools/results_tables.py
 	$(BIN)/python tools/reproduction_report.py
-	$(BIN)/python tools/make_index.py --html-dir build/html --notebook-dir build/notebooks --fallback-dir notebooks
 	$(BIN)/python tools/make_book.py
+	$(BIN)/python tools/make_index.py --html-dir build/html --notebook-dir build/notebooks --fallback-dir notebooks
 
 book: $(STAMP) ## Build the book of the executed notebooks (Jupyter Book, offline) -> build/book/_build/html/index.html
 	$(BIN)/python tools/make_book.py

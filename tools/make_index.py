@@ -84,6 +84,33 @@ def _results_html() -> tuple[str, str]:
     return md(rt.render(), rt.START, rt.END), md(rt.render_findings(), rt.F_START, rt.F_END)
 
 
+def _answer_html(html_dir: Path) -> str:
+    """The answer first: the three generated lines, the verdict badges and the Fig. 10 figure (the same
+    source as the README and the book: hexlib.book.claims.answer_summary)."""
+    import pandas as pd
+
+    from hexlib.book.claims import VERDICT_COLOURS, answer_summary
+
+    path = ROOT / "data" / "results" / "13_claims.csv"
+    if not path.exists():
+        return "<p><em>No verdicts yet: run make reproduce (notebook 13).</em></p>"
+    s = answer_summary(pd.read_csv(path))
+    items = "".join(f"<li><strong>{html.escape(t.partition(':')[0])}:</strong>{html.escape(t.partition(':')[2])}</li>"
+                    for t in s["lines"])
+    badges = " ".join(f'<span class="badge" style="background:{VERDICT_COLOURS.get(v, "#6e7781")}">'
+                      f"{html.escape(v)}: {n}</span>" for v, n in sorted(s["counts"].items()))
+    fig = ROOT / "figures" / "13_fig10_bands.png"
+    img = ""
+    if fig.exists():
+        (html_dir / "figures").mkdir(parents=True, exist_ok=True)
+        shutil.copy2(fig, html_dir / "figures" / fig.name)
+        img = ('<p><img src="figures/13_fig10_bands.png" style="max-width:100%" alt="PSO and CPSO swarm mean speed '
+               'per iteration at 200 and 50 robots with 95 % bands (notebook 13)"></p>')
+    book = html_dir.parent / "book" / "_build" / "html" / "index.html"
+    link = (f' The <a href="{os.path.relpath(book, html_dir)}">book</a> holds every notebook.' if book.exists() else "")
+    return (f'<div class="answer"><ul>{items}</ul></div><p>Confirmatory claims by verdict: {badges}.{link}</p>{img}')
+
+
 def _reproduction_html(html_dir: Path) -> str:
     """The head of build/reproduction.md (tools/reproduction_report.py), the whole report as a page
     beside the dashboard, or how to make it."""
@@ -107,6 +134,8 @@ table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0 1.5em; }
 th, td { border: 1px solid #ccc; padding: 0.3em 0.5em; vertical-align: top; text-align: left; }
 th { background: #f2f2f2; }
 .cards { display: grid; grid-template-columns: repeat(auto-fill, minmax(21em, 1fr)); gap: 1em; }
+.answer { border-left: 4px solid #0969da; padding: 0.3em 1em; background: #f6f8fa; }
+.badge { display: inline-block; padding: 0.1em 0.55em; border-radius: 0.8em; color: #fff; font-size: 0.85em; font-weight: 600; }
 .card { border: 1px solid #ddd; border-radius: 6px; padding: 0.6em; background: #fafafa; }
 .card img { width: 100%; height: 12em; object-fit: contain; background: white; }
 .card a { text-decoration: none; color: #0645ad; font-weight: 600; }
@@ -144,6 +173,7 @@ def main(argv: list[str] | None = None) -> int:
                      f'<br><small>{html.escape(stem)}{"" if page.exists() else " (not executed: committed notebook)"}'
                      f"</small></div></div>")
     claims, findings = _results_html()
+    answer = _answer_html(args.html_dir)
     repro = _reproduction_html(args.html_dir)
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     out.write_text(f"""<!DOCTYPE html>
@@ -159,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
   <p class="meta">Swarm optimisation (SA, PSO, Clustered PSO) of small piezoelectric hexapod robots, reproduced
   from the paper on swarm optimisation with minimal on-board sensing, on the dynamic model of Qu, Teeple and
   Oldham (J. Vib. Acoust. 139(3) 031013, 2017). Run {stamp}; {html.escape(_versions())}.</p>
+  {answer}
   <h2>What the paper claimed, and what we find</h2>
   <p>Calibration targets are marked as such (the model was tuned to them); held-out checks carry the rule
   committed before the run that judged them.</p>
