@@ -49,3 +49,15 @@ def test_report_on_this_tree_names_every_results_table():
     names = sorted(p.name for p in (rep.ROOT / "data" / "results").glob("*.csv"))
     assert all(f"| {n} |" in text for n in names)
     assert text.startswith("# Reproduction report") and isinstance(n_changed, int)
+
+
+def test_the_mm_s_floor_applies_to_mm_s_columns_only():
+    """A fraction that moves by 0.008 with a stated SE of 0.0001 is outside its uncertainty (the 0.01
+    floor is in mm/s); a speed that moves by 0.008 mm/s is within the floor."""
+    old = pd.DataFrame({"frac_oracle": [0.5], "frac_oracle_lo": [0.4998], "frac_oracle_hi": [0.5002],
+                        "speed_mm_s": [2.0], "speed_mm_s_lo": [1.9998], "speed_mm_s_hi": [2.0002]})
+    frac = rep.compare_table(old, old.assign(frac_oracle=[0.508]))
+    assert frac["n_outside"] == 1 and "frac_oracle" in frac["worst"]
+    speed = rep.compare_table(old, old.assign(speed_mm_s=[2.008]))
+    assert speed["n_outside"] == 0 and speed["n_within"] >= 1
+    assert rep.floor_of("mean_speed_mm_s") == rep.floor_of("x_mm_s_sd") > 0 and rep.floor_of("p_holm") == 0.0

@@ -7,8 +7,9 @@ For each CSV under data/results/ (and each figure under figures/): bit-identical
 value within or outside its stated uncertainty.  The uncertainty of a value is the one the table states
 beside it: a confidence interval (``ci_lo``/``ci_hi`` for the row's estimate, ``<col>_lo``/``<col>_hi``,
 ``lo``/``hi`` for ``mean``) or an SD over ``n_seeds`` seeds (``<col>_sd``, as SE = SD / sqrt(n)); a
-value is within when the two runs differ by at most max(0.01, 4 combined SE), with an interval's SE
-taken as its half-width / 1.96.  Values the table states no uncertainty for are counted apart as
+value is within when the two runs differ by at most max(floor, 4 combined SE), with an interval's SE
+taken as its half-width / 1.96; the floor is the re-simulation rule's 0.01 mm/s for columns in mm/s
+(``*_mm_s``) and 0 for every other column (fractions, ratios, iterations, p-values have other units).  Values the table states no uncertainty for are counted apart as
 "changed, no stated uncertainty" (a single simulated trial moves by up to 10-20 % on another machine;
 the verdicts built from them are what is judged).  Every verdict of notebooks 03 and 13 (columns
 ``verdict`` and ``claim_verdict``) is listed as same or changed; a changed verdict makes ``--strict``
@@ -71,6 +72,12 @@ def _se_columns(df: pd.DataFrame) -> dict[str, np.ndarray]:
     return se
 
 
+def floor_of(column: str) -> float:
+    """The absolute floor of a column's tolerance: the re-simulation rule's floor is in mm/s, so it
+    applies only to columns in mm/s; a unitless column is judged by its stated uncertainty alone."""
+    return FLOOR if column.endswith("_mm_s") or "_mm_s_" in column else 0.0
+
+
 def compare_table(old: pd.DataFrame, new: pd.DataFrame) -> dict:
     """Counts of a value-by-value comparison (see the module docstring)."""
     res = dict(status="", n_values=0, n_identical=0, n_within=0, n_outside=0, n_unstated=0, worst="")
@@ -96,7 +103,7 @@ def compare_table(old: pd.DataFrame, new: pd.DataFrame) -> dict:
         if c in se_old or c in se_new:
             s = np.sqrt(np.nan_to_num(se_old.get(c, 0.0)) ** 2 + np.nan_to_num(se_new.get(c, 0.0)) ** 2)
             s = np.broadcast_to(s, x.shape)
-            tol = np.maximum(FLOOR, N_SE * s)
+            tol = np.maximum(floor_of(c), N_SE * s)
             d = np.abs(x - y)
             out = diff_idx & ~(d <= tol)
             res["n_within"] += int((diff_idx & ~out).sum())
