@@ -40,7 +40,6 @@ from ._validation import check_choice, check_generator, check_int, check_real
 from .atlas import CHANNEL_NAMES, AtlasObjective, load_atlas
 from .cells import ALGORITHMS, OPTIMIZERS, cell_streams, make_optimizer, run_cell
 from .landscape import FAST_MM_S, SLOW_MM_S
-from .optimize import SearchSpace, initial_positions
 from .sensing import chosen_feature
 from .statistics import paired_difference, t_band, wilson_interval
 
@@ -321,26 +320,19 @@ def paired_table(table: pd.DataFrame, metric: str, baseline: str, others, *, rng
 def initial_grouping_quality(config: dict, seed: int, base_seed: int | None = None) -> dict:
     """How alike are the robots CPSO puts together at iteration 0?
 
-    Rebuilds exactly the swarm, start and iteration-0 measurement of ``study_cell(config, seed)``
-    (same random stream split) and clusters it as CPSO does; returns the mean Pearson correlation of
-    the tabulated landscapes over pairs of robots in the same group (``within``), over all pairs
-    (``overall``) and the number of groups (observation noise, if any, is drawn as in the run).
+    Runs iteration 0 of ``study_cell(config, seed)`` (the same cell, :func:`run_detail` with one
+    iteration: the same swarm, start, measurement and clustering) and returns the mean Pearson
+    correlation of the tabulated landscapes over pairs of robots in the same group (``within``), over
+    all pairs (``overall``) and the number of groups.
     """
-    from .optimize import cluster_with_max_group
     from .sweep import DEFAULT_BASE_SEED, cell_rng
 
     config = study_config(**config)
     if config["algorithm"] != "cpso":
         raise ValueError("initial_grouping_quality needs algorithm='cpso'")
-    streams = cell_streams(cell_rng(DEFAULT_BASE_SEED if base_seed is None else base_seed, int(seed)))
-    atlas = load_atlas(config["pool"])
-    robots = atlas.draw_swarm(config["n_robots"], streams.swarm)
-    feature, w_ss = SENSING[config["sensing"]]
-    objective = AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"])
-    x0 = initial_positions(SearchSpace(), objective.n_robots, streams.start)
-    ev = objective.evaluate(x0[:, 0], x0[:, 1], rng=streams.run, need_feature=True)
-    labels = cluster_with_max_group((ev.speed_mm_s, ev.feature), w_speed=1.0, w_sensing=w_ss,
-                                    max_group=config["max_group"])
+    rng = cell_rng(DEFAULT_BASE_SEED if base_seed is None else base_seed, int(seed))
+    res, atlas, robots, _ = run_detail(dict(config, n_iter=1), rng)
+    labels = res.groups_
     land = atlas.speed_mm_s[robots].reshape(robots.size, -1)
     corr = np.corrcoef(land)
     iu = np.triu_indices(robots.size, 1)
