@@ -5,12 +5,14 @@ the valid range. Two message styles are kept for their callers: the optimisers' 
 (``check_real``, ``check_int``, ``check_choice``: "name must be in [low, high]; got value")
 and the simulator's ("name=value is invalid: valid range is [lo, hi]": ``check_real_number``,
 ``check_in_range``, ``param_array``, per robot for arrays). ``check_generator`` is the single
-"rng must be a numpy.random.Generator" check.
+"rng must be a numpy.random.Generator" check; ``check_indices`` checks index arrays and
+``check_memory`` refuses requests that could not fit in memory before anything is allocated.
 """
 
 from __future__ import annotations
 
 import numbers
+import os
 from collections.abc import Mapping
 
 import numpy as np
@@ -21,11 +23,14 @@ __all__ = [
     "check_choice",
     "check_generator",
     "check_in_range",
+    "check_indices",
     "check_int",
+    "check_memory",
     "check_progress",
     "check_real",
     "check_real_number",
     "grid_axis",
+    "memory_limit_bytes",
     "param_array",
     "per_parameter",
 ]
@@ -67,6 +72,65 @@ def check_int(value, name, *, low=None, high=None):
     if (low is not None and value < low) or (high is not None and value > high):
         raise ValueError(f"{name} must be an integer in {rng_txt}; got {value!r}")
     return value
+
+
+def check_indices(value, name, n, *, negative=False, what="indices"):
+    """``value`` as a 1-d int array of indices into ``n`` items: a 1-d sequence of integers in
+    [0, n - 1] (``negative=True``: [-n, n - 1], numpy's positions). Floats, booleans, strings and
+    arrays of other shapes are refused: ``np.asarray(value, dtype=int)`` would truncate 0.5 to 0,
+    read a mask as 0/1 and flatten a 2-d array without a word."""
+    lo, hi = (-n if negative else 0), n - 1
+    expect = f"{name} must be a 1-d sequence of integers ({what} in [{lo}, {hi}])"
+    if value is None or isinstance(value, (str, bytes, Mapping)):
+        raise ValueError(f"{expect}; got {value!r}")
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):  # ragged nesting
+        raise ValueError(f"{expect}; got {value!r}") from None
+    if a.ndim != 1:
+        hint = " (a single index: wrap it in a list)" if a.ndim == 0 else ""
+        raise ValueError(f"{expect}; got an array of shape {a.shape}{hint}")
+    if a.size == 0:
+        return np.zeros(0, dtype=int)  # [] has dtype float but holds no index
+    if a.dtype == object and all(isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_))
+                                 for v in a):
+        a = a.astype(int)
+    if a.dtype == bool or not np.issubdtype(a.dtype, np.integer):
+        i = next((i for i, v in enumerate(a.tolist())
+                  if isinstance(v, bool) or not isinstance(v, numbers.Integral)), 0)
+        raise ValueError(f"{expect}; {name}[{i}]={a.tolist()[i]!r} is not an integer")
+    bad = np.flatnonzero((a < lo) | (a > hi))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"{name}[{i}]={int(a[i])} is invalid: {what} must be in [{lo}, {hi}]")
+    return np.asarray(a, dtype=int)
+
+
+def memory_limit_bytes() -> int:
+    """The most memory one request may need: the machine's physical RAM (``os.sysconf``), or 16 GiB
+    where that is unknown. Requests above it could never run; ones below it are never refused."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return 16 * 2**30
+
+
+def _size(nbytes: float) -> str:
+    for unit, k in (("TiB", 40), ("GiB", 30), ("MiB", 20), ("KiB", 10)):
+        if nbytes >= 2**k:
+            return f"{nbytes / 2**k:.3g} {unit}"
+    return f"{nbytes:.0f} B"
+
+
+def check_memory(name, n, bytes_each, what, unit="item"):
+    """Refuse ``n`` items of ~``bytes_each`` bytes each when they exceed :func:`memory_limit_bytes`
+    (numpy would otherwise fail mid-way with "Unable to allocate ..." or the machine would swap)."""
+    need, limit = float(n) * bytes_each, memory_limit_bytes()
+    if need > limit:
+        raise ValueError(f"{name}={n} is too large: {what} would need about {_size(need)} ({_size(bytes_each)} "
+                         f"per {unit}), more than the memory limit of {_size(limit)} (the physical RAM); "
+                         f"split it into batches of at most {int(limit // bytes_each)} {unit}s")
+    return n
 
 
 def check_choice(value, name, choices):

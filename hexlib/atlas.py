@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._validation import check_generator, check_int, check_real, param_array
+from ._validation import check_generator, check_indices, check_int, check_real, param_array
 from .optimize.objective import SwarmObjective
 from .optimize.space import DEFAULT_BOUNDS
 from .sensing import FootPhaseFeature, chosen_feature
@@ -121,6 +121,8 @@ def _channels():
 #: the sensing channels stored per node (SI units: m, m/s, fraction); they include the chosen feature
 CHANNELS = _channels()
 CHANNEL_NAMES = tuple(c.name for c in CHANNELS)
+#: the valid values of AtlasObjective(feature=...), for its error message
+_FEATURE_FORMS = 'None, a channel name, a list of channel names, "hidden" or "landscape"'
 
 
 # ---------------------------------------------------------------------------- hidden parameters
@@ -289,10 +291,7 @@ class Atlas:
     def _idx(self, robots):
         if robots is None:
             return np.arange(self.n_robots)
-        idx = np.asarray(robots, dtype=int).ravel()
-        if idx.size and (idx.min() < 0 or idx.max() >= self.n_robots):
-            raise ValueError(f"robot indices must be in [0, {self.n_robots - 1}]")
-        return idx
+        return check_indices(robots, "robots", self.n_robots, what=f"robot indices of pool {self.pool!r}")
 
 
 def synthetic_atlas(n_robots: int, rng: np.random.Generator, pool: str = "synthetic",
@@ -380,6 +379,9 @@ def load_atlas(pool: str = "d1.0", directory=None, *, check: bool = True) -> Atl
     """
     path = atlas_path(pool, directory)
     if not path.exists():
+        if pool not in POOLS:  # else the hint below names a build the CLI refuses
+            raise ValueError(f"pool={pool!r} is not a known pool (and {path} does not exist): "
+                             f"valid pools are {sorted(POOLS)}")
         raise FileNotFoundError(f"{path} is missing: build it with `python -m hexlib.atlas_build build --pool {pool}`")
     st = path.stat()
     key = (str(path), st.st_mtime_ns, st.st_size)
@@ -459,6 +461,14 @@ class AtlasObjective(SwarmObjective):
             g = atlas.frequency_hz if name == "frequency_hz" else atlas.duty_cycle
             if lo < g[0] - 1e-12 or hi > g[-1] + 1e-12:
                 raise ValueError(f"the atlas grid {g[0]}..{g[-1]} does not cover the {name} bounds {lo}..{hi}")
+        names = [feature] if isinstance(feature, str) else None
+        if feature is not None and names is None:
+            try:
+                names = list(feature)
+            except TypeError:
+                raise ValueError(f"feature must be {_FEATURE_FORMS}; got {feature!r}") from None
+            if not all(isinstance(n, str) for n in names):
+                raise ValueError(f"feature must be {_FEATURE_FORMS}; got {feature!r} (channel names are strings)")
         self.feature = feature
         self._feature_table = None
         self._static_feature = None
@@ -474,7 +484,6 @@ class AtlasObjective(SwarmObjective):
         elif isinstance(feature, str) and feature == "landscape":
             self._static_feature = atlas.speed_mm_s[self.robots].reshape(self.robots.size, -1)
         else:
-            names = [feature] if isinstance(feature, str) else list(feature)
             if not names:
                 raise ValueError("feature must name at least one channel")
             idx = [atlas.channel_index(n) for n in names]
@@ -518,7 +527,9 @@ class AtlasObjective(SwarmObjective):
         return speed, feat
 
     def subset(self, robots) -> AtlasObjective:
-        idx = np.asarray(robots, dtype=int).ravel()
+        """The objective of the swarm members at positions ``robots`` (numpy positions: -1 is the last)."""
+        idx = check_indices(robots, "robots", self.n_robots, negative=True,
+                            what=f"positions in this swarm of {self.n_robots}")
         return AtlasObjective(self.atlas, self.robots[idx], feature=self.feature, noise_mm_s=self.noise_mm_s)
 
     def __repr__(self):

@@ -11,8 +11,64 @@ import numbers
 
 import numpy as np
 
-from ._validation import check_generator, check_real_number
+from . import params
+from ._validation import check_generator, check_memory, check_real_number
 from .params import N_LEGS, LegVariation, Robot, model_variant, nominal_robot, variance_spec
+
+#: memory of one sampled Robot (its dataclasses and tuples), a lower bound: tracemalloc measures 2.2 kB
+#: (shared terrain) to 2.6 kB; sample_swarm refuses an n whose robots exceed the physical RAM
+ROBOT_BYTES = 2_000
+
+#: the entries sample_swarm draws, per section of swarm_variance.toml
+SPEC_ENTRIES = {
+    "per_leg": ("ei_scale", "foot_mass_scale", "alpha_offset_deg", "beta_offset_deg", "gain_scale",
+                "damping_scale", "root_height_offset_m"),
+    "per_robot": ("chassis_mass_scale", "com_offset_x_m", "com_offset_y_m"),
+    "terrain": ("mu_static", "mu_kinetic_ratio", "restitution", "log10_normal_stiffness_n_m", "slope_deg",
+                "roughness_rms_m", "roughness_corr_m"),
+}
+#: the numbers each kind of distribution needs, and the (low, high) pairs that must be ordered
+KIND_KEYS = {
+    "scale_normal": (("sigma", "clip_lo", "clip_hi"), (("clip_lo", "clip_hi"),)),
+    "add_normal": (("sigma",), ()),
+    "scale_uniform": (("lo_rel", "hi_rel"), (("lo_rel", "hi_rel"),)),
+    "range": (("lo", "hi", "phys_lo", "phys_hi"), (("lo", "hi"), ("phys_lo", "phys_hi"))),
+}
+
+
+def check_spec(spec, where: str = "spec") -> dict:
+    """Refuse a sampling specification (the layout of ``swarm_variance.toml``) that sample_swarm would
+    misread: a missing section, entry or key, an unknown kind, a non-number, a negative ``sigma`` or a
+    low bound above its high bound (np.clip would then give every robot the same value)."""
+    if not isinstance(spec, dict) or not all(isinstance(spec.get(sec), dict) for sec in SPEC_ENTRIES):
+        found = sorted(spec) if isinstance(spec, dict) else type(spec).__name__
+        raise ValueError(f"{where} must be a dict with sections {list(SPEC_ENTRIES)} (the layout of "
+                         f"hexlib/data/swarm_variance.toml); found {found}")
+    for sec, names in SPEC_ENTRIES.items():
+        missing = [n for n in names if n not in spec[sec]]
+        if missing:
+            raise ValueError(f"{where}: [{sec}] has no entry {missing[0]!r} (entries needed: {list(names)})")
+        for name, ent in spec[sec].items():
+            label = f"{where}: [{sec}] {name}"
+            if not isinstance(ent, dict) or "kind" not in ent:
+                raise ValueError(f"{label} has no 'kind' (expected {name} = {{ kind = ..., ... }} "
+                                 f"with kind one of {list(KIND_KEYS)})")
+            if ent["kind"] not in KIND_KEYS:
+                raise ValueError(f"{label} has kind={ent['kind']!r}: valid kinds are {list(KIND_KEYS)}")
+            keys, ordered = KIND_KEYS[ent["kind"]]
+            for key in keys:
+                if key not in ent:
+                    raise ValueError(f"{label} (kind {ent['kind']!r}) has no {key!r}: it needs {list(keys)}")
+                v = ent[key]
+                if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+                    raise ValueError(f"{label} {key}={v!r} is not a finite number")
+            if "sigma" in keys and ent["sigma"] < 0:
+                raise ValueError(f"{label} sigma={ent['sigma']!r} is invalid: a standard deviation must be >= 0")
+            for lo, hi in ordered:
+                if ent[lo] > ent[hi]:
+                    raise ValueError(f"{label} has {lo}={ent[lo]!r} > {hi}={ent[hi]!r}: {lo} must be <= {hi} "
+                                     "(else every robot gets the same value)")
+    return spec
 
 
 def _draw(spec: dict, rng: np.random.Generator, diversity: float, size=None, nominal: float = 0.0):
@@ -45,23 +101,24 @@ def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base:
     ``variant`` names a knob setting of ``hexlib/data/model_variants.toml`` (e.g. ``"uncalibrated-v1"``)
     and replaces both ``base`` and ``spec``.
     """
+    where = "spec"
     if variant is not None:
         if base is not None or spec is not None:
             raise ValueError("give either variant or base/spec, not both")
         base, spec = model_variant(variant)
+        where = f"parameter file {params.VARIANCE_FILE} (variant {variant!r})"
     check_generator(rng)
     if isinstance(n, bool) or not isinstance(n, (numbers.Integral, numbers.Real)) or not math.isfinite(n) \
             or int(n) != n or n < 1:
         raise ValueError(f"n={n!r} is invalid: the number of robots must be an integer >= 1")
+    check_memory("n", int(n), ROBOT_BYTES, f"{int(n)} robots", "robot")
     diversity = check_real_number("diversity", diversity, 0.0, 5.0)
     base = base or nominal_robot()
     if not isinstance(base, Robot):
         raise ValueError(f"base must be a hexlib Robot, got {type(base).__name__}")
     if spec is None:
-        spec = variance_spec()
-    elif not isinstance(spec, dict) or not {"per_leg", "per_robot", "terrain"} <= set(spec):
-        raise ValueError("spec must be a dict with sections 'per_leg', 'per_robot' and 'terrain' "
-                         "(the layout of hexlib/data/swarm_variance.toml)")
+        spec, where = variance_spec(), f"parameter file {params.VARIANCE_FILE}"
+    check_spec(spec, where)
     pl, pr, pt = spec["per_leg"], spec["per_robot"], spec["terrain"]
     robots = []
     for k in range(int(n)):

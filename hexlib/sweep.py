@@ -54,6 +54,8 @@ the *code* of ``cell_fn`` does **not** invalidate the cache: bump ``version`` wh
 results would change. Unreadable, truncated or mismatching files are ignored (with a
 warning) and recomputed. Cache files are pickles: only point ``cache_dir`` at a
 directory you trust. :func:`describe_sweep` says how many cells are cached / missing.
+An interrupted sweep (Ctrl-C or an exception) kills its loky worker processes before
+re-raising, so no worker goes on computing cells.
 
 Running a full-size study on a Dask cluster
 -------------------------------------------
@@ -236,6 +238,12 @@ def _plan(cell_fn, configs, seeds, cache_dir, base_seed, version, cell_id):
         if not isinstance(cache_dir, (str, os.PathLike)) or not str(cache_dir):
             raise ValueError(f"cache_dir must be a path or None; got {cache_dir!r}")
         cache_dir = Path(cache_dir).expanduser().resolve()  # absolute: workers may run elsewhere
+        # a file in the way would make every cell "unreadable" and every write fail
+        existing = next((d for d in (cache_dir, *cache_dir.parents) if d.exists()), None)
+        if existing is not None and not existing.is_dir():
+            what = "is a file" if existing == cache_dir else f"is inside {str(existing)!r}, which is a file"
+            raise ValueError(f"cache_dir={str(cache_dir)!r} {what}, not a directory; "
+                             "give a directory (it is created if missing)")
         ident = _cell_identity(cell_fn, cell_id)
     cells = []
     for ci, config in enumerate(configs):
@@ -410,7 +418,8 @@ def run_sweep(cell_fn, configs, seeds, *, cache_dir=None, n_jobs=None, backend=N
     ValueError
         Empty / non-list ``configs`` or ``seeds``, non-dict or non-JSON configs, non-int or
         negative seeds, duplicate cells, ``cell_fn`` returning something other than a
-        DataFrame or a dict of scalars, or columns clashing with config keys / ``seed``.
+        DataFrame or a dict of scalars, columns clashing with config keys / ``seed``, or
+        a ``cache_dir`` that is (inside) a file.
     """
     if backend_params is not None and not isinstance(backend_params, dict):
         raise ValueError(f"backend_params must be a dict or None; got {type(backend_params).__name__}")
@@ -455,8 +464,10 @@ def _compute_missing(cell_fn, todo, base_seed, tables, n_jobs, backend, backend_
                    delay=AUTO_PROGRESS_SECONDS if progress == "auto" else 0.0)
     ctx = (joblib.parallel_config(backend=backend, **backend_params) if backend is not None
            or backend_params else contextlib.nullcontext())
+    uses_loky = False
     try:
         with ctx:
+            uses_loky = _uses_loky(n_jobs)
             try:
                 parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered")
             except ValueError as e:  # backend without generator support (multiprocessing)
@@ -471,9 +482,30 @@ def _compute_missing(cell_fn, todo, base_seed, tables, n_jobs, backend, backend_
                 tables[order] = table
                 if bar is not None:
                     bar.update(1)
+    except BaseException:  # KeyboardInterrupt included: no worker may go on computing cells nobody reads
+        if uses_loky:
+            _shutdown_loky_workers()
+        raise
     finally:
         if bar is not None:
             bar.close()
+
+
+def _uses_loky(n_jobs) -> bool:
+    """Whether joblib will run the cells in loky worker processes (called inside the backend context)."""
+    import joblib
+    from joblib._parallel_backends import LokyBackend
+    from joblib.parallel import get_active_backend
+
+    return isinstance(get_active_backend()[0], LokyBackend) and joblib.effective_n_jobs(n_jobs) != 1
+
+
+def _shutdown_loky_workers():
+    """Kill loky's reusable workers now: whether joblib aborts them itself on an interruption depends
+    on its version and on where the interruption lands, and idle workers linger for minutes."""
+    from joblib.externals.loky import get_reusable_executor
+
+    get_reusable_executor(kill_workers=True).shutdown(wait=False, kill_workers=True)
 
 
 def _scalar(v):

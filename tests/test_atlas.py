@@ -75,8 +75,8 @@ def test_out_of_range_and_bad_input_are_named(syn):
         AtlasObjective(syn, [0], feature="nope")
     with pytest.raises(ValueError, match="pool="):
         A.pool_robots("nope")
-    with pytest.raises(FileNotFoundError, match="python -m hexlib.atlas_build build"):
-        load_atlas("d9.9")
+    with pytest.raises(ValueError, match=r"pool='d9.9' is not a known pool.*valid pools are"):
+        load_atlas("d9.9")  # not a build hint: the CLI refuses unknown pools
 
 
 def test_features_noise_and_counting(syn):

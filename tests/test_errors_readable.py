@@ -88,3 +88,211 @@ def test_every_package_data_file_goes_through_the_one_reader(tmp_path, monkeypat
     monkeypatch.setattr(sensing, "CHOSEN_FEATURE_FILE", bad)
     with pytest.raises(ValueError, match="is not valid TOML"):
         sensing.chosen_feature()
+
+
+# ------------------------------------------------------------------- atlas robot indices and features
+
+
+@pytest.fixture
+def syn_atlas():
+    from hexlib.atlas import synthetic_atlas
+
+    return synthetic_atlas(12, np.random.default_rng(0), pool="syn")
+
+
+@pytest.mark.parametrize("robots, msg", [
+    ([0.5], r"; robots\[0\]=0.5 is not an integer"),
+    ([[0, 1], [2, 3]], r"; got an array of shape \(2, 2\)"),
+    (["a"], r"; robots\[0\]='a' is not an integer"),
+    ([True, False], r"; robots\[0\]=True is not an integer"),
+], ids=["non-integer", "2-d", "string", "mask"])
+def test_atlas_robots_must_be_a_1d_sequence_of_integers(syn_atlas, robots, msg):
+    from hexlib.atlas import AtlasObjective
+
+    expect = r"robots must be a 1-d sequence of integers "
+    with pytest.raises(ValueError, match=expect + r"\(robot indices of pool 'syn' in \[0, 11\]\)" + msg):
+        AtlasObjective(syn_atlas, robots=robots)
+    with pytest.raises(ValueError, match=expect + r"\(positions in this swarm of 3 in \[-3, 2\]\)" + msg):
+        AtlasObjective(syn_atlas, [0, 1, 2]).subset(robots)
+
+
+def test_atlas_valid_robot_indices_unchanged(syn_atlas):
+    from hexlib.atlas import AtlasObjective
+
+    obj = AtlasObjective(syn_atlas, np.array([3, 1, 3]))
+    assert obj.robots.tolist() == [3, 1, 3] and obj.subset([-1, 0]).robots.tolist() == [3, 3]
+    np.testing.assert_array_equal(syn_atlas.oracle_speed_mm_s((5, 2)), syn_atlas.oracle_speed_mm_s([5, 2]))
+
+
+def test_atlas_feature_of_the_wrong_type_lists_the_valid_forms(syn_atlas):
+    from hexlib.atlas import AtlasObjective
+
+    forms = r'None, a channel name, a list of channel names, "hidden" or "landscape"'
+    with pytest.raises(ValueError, match=rf"feature must be {forms}; got 5$"):
+        AtlasObjective(syn_atlas, [0, 1], feature=5)
+    with pytest.raises(ValueError, match=rf"feature must be {forms}; got \[5\]"):
+        AtlasObjective(syn_atlas, [0, 1], feature=[5])
+
+
+def test_unknown_atlas_pool_lists_the_pools(tmp_path, monkeypatch):
+    import hexlib.atlas as A
+
+    with pytest.raises(ValueError, match=r"pool='d9.9' is not a known pool .*valid pools are \['d0.0', 'd0.5'"):
+        A.load_atlas("d9.9")
+    with pytest.raises(ValueError, match=r"pool='d9.9' is not a known pool"):
+        A.load_atlas("d9.9", tmp_path)
+    with pytest.raises(FileNotFoundError, match=r"build --pool d1.0"):  # a known pool: the build hint
+        A.load_atlas("d1.0", tmp_path)
+    A.save_atlas(A.synthetic_atlas(2, np.random.default_rng(0), pool="mine"), tmp_path / "mine.npz")
+    assert A.load_atlas("mine", tmp_path).n_robots == 2  # an existing file still loads
+
+
+# ------------------------------------------------------------------- simulator settings and sizes
+
+
+def test_settings_must_be_a_simsettings(robot):
+    with pytest.raises(ValueError, match=r"settings must be a hexlib SimSettings or None, got str \('x'\)"):
+        hexlib.walking_speed([robot], 500.0, 0.5, settings="x")
+    with pytest.raises(ValueError, match=r"got dict"):
+        hexlib.walking_speed(robot, 500.0, 0.5, settings={"window_s": 0.2}, transient_s=0.1)
+
+
+class _HugeBatch:
+    """Claims 10**9 robots; iterating it would be the allocation the check must prevent."""
+
+    def __len__(self):
+        return 10**9
+
+    def __iter__(self):
+        raise AssertionError("the batch was iterated before its size was checked")
+
+
+def test_requests_that_cannot_fit_in_memory_are_refused_before_allocating(robot):
+    from hexlib._validation import memory_limit_bytes
+    from hexlib.model.sim import step_counts
+
+    with pytest.raises(ValueError, match=r"n=1000000000 is too large: 1000000000 robots would need about "
+                                         r"[\d.]+ TiB \(.* per robot\), more than the memory limit of [\d.]+ GiB"):
+        hexlib.sample_swarm(10**9, np.random.default_rng(0))
+    with pytest.raises(ValueError, match=r"len\(robots\)=1000000000 is too large: the batch would need about "
+                                         r"[\d.]+ TiB .*more than the memory limit"):
+        hexlib.walking_speed(_HugeBatch(), 500.0, 0.5)
+    assert memory_limit_bytes() > 2**20
+    assert step_counts([robot] * 3, 500.0, 0.5).shape == (3,)  # a batch that fits goes on
+
+
+def test_memory_limit_is_the_one_in_the_message(robot, monkeypatch):
+    import hexlib._validation as V
+
+    monkeypatch.setattr(V, "memory_limit_bytes", lambda: 2**20)
+    with pytest.raises(ValueError, match=r"len\(robots\)=100 is too large.*memory limit of 1 MiB"):
+        hexlib.walking_speed([robot] * 100, 500.0, 0.5)
+    with pytest.raises(ValueError, match=r"n=1000 is too large"):
+        hexlib.sample_swarm(1000, np.random.default_rng(0))
+
+
+# ------------------------------------------------------------------- swarm_variance.toml
+
+
+def _variance_file_error(tmp_path, monkeypatch, old, new, n_replacements=1):
+    good = params.VARIANCE_FILE.read_text()
+    assert good.count(old) == n_replacements
+    p = tmp_path / "swarm_variance.toml"
+    p.write_text(good.replace(old, new))
+    monkeypatch.setattr(params, "VARIANCE_FILE", p)
+    params.load_package_toml.cache_clear()
+    try:
+        with pytest.raises(ValueError) as err:
+            hexlib.sample_swarm(2, np.random.default_rng(0))
+    finally:
+        params.load_package_toml.cache_clear()
+    return str(err.value)
+
+
+@pytest.mark.parametrize("old, new, msg", [
+    ("clip_lo = 0.7, clip_hi = 1.3", "clip_lo = 1.4, clip_hi = 1.3",
+     r"swarm_variance\.toml: \[per_leg\] ei_scale has clip_lo=1\.4 > clip_hi=1\.3: clip_lo must be <= clip_hi"),
+    ('com_offset_x_m = { kind = "add_normal", sigma = 1.0e-3', 'com_offset_x_m = { kind = "add_normal", sigma = -1.0e-3',
+     r"swarm_variance\.toml: \[per_robot\] com_offset_x_m sigma=-0\.001 is invalid: a standard deviation must be >= 0"),
+    ("clip_lo = 0.5, clip_hi = 1.5, ", "clip_lo = 0.5, ",
+     r"swarm_variance\.toml: \[per_leg\] gain_scale \(kind 'scale_normal'\) has no 'clip_hi'"),
+    ("phys_lo = -8.0, ", "",
+     r"swarm_variance\.toml: \[terrain\] slope_deg \(kind 'range'\) has no 'phys_lo'"),
+    ("chassis_mass_scale = ", "chassis_mass = ",
+     r"swarm_variance\.toml: \[per_robot\] has no entry 'chassis_mass_scale'"),
+], ids=["clip_lo>clip_hi", "negative-sigma", "missing-clip_hi", "missing-phys_lo", "missing-entry"])
+def test_variance_file_errors_name_file_entry_and_key(tmp_path, monkeypatch, old, new, msg):
+    import re
+
+    text = _variance_file_error(tmp_path, monkeypatch, old, new)
+    assert re.search(msg, text), text
+    assert str(tmp_path) in text  # the file actually read
+
+
+# ------------------------------------------------------------------- sweeps
+
+
+def _sweep_cell(config, rng):
+    import time
+
+    time.sleep(config["sleep_s"])
+    return {"x": float(rng.uniform())}
+
+
+def test_cache_dir_that_is_a_file_is_refused_up_front(tmp_path):
+    import warnings
+
+    from hexlib.sweep import describe_sweep, run_sweep
+
+    f = tmp_path / "cache.txt"
+    f.write_text("not a directory")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "unreadable cache file" warning either
+        with pytest.raises(ValueError, match=r"cache_dir='.*cache\.txt' is a file, not a directory"):
+            run_sweep(_sweep_cell, [{"sleep_s": 0.0}], [0], cache_dir=f, progress=False)
+        with pytest.raises(ValueError, match=r"cache_dir='.*cache\.txt/sub' is inside '.*cache\.txt', which is a file"):
+            describe_sweep(_sweep_cell, [{"sleep_s": 0.0}], [0], cache_dir=f / "sub")
+    assert f.read_text() == "not a directory"
+
+
+class _InterruptingBar:
+    """A progress bar whose first update raises ``error``: Ctrl-C (or a failure) in the sweep's own loop."""
+
+    error = KeyboardInterrupt
+
+    def __init__(self, *args, **kwargs):
+        pass
+
+    def update(self, n):
+        raise self.error
+
+    def close(self):
+        pass
+
+
+@pytest.mark.filterwarnings("ignore:.*tasks which were still being processed:UserWarning")
+@pytest.mark.parametrize("error", [KeyboardInterrupt, OSError])
+def test_interrupted_loky_sweep_shuts_its_workers_down(monkeypatch, error):
+    import time
+
+    import tqdm.auto
+
+    import hexlib.sweep as S
+
+    psutil = pytest.importorskip("psutil")
+    calls = []
+    shutdown = S._shutdown_loky_workers
+    monkeypatch.setattr(S, "_shutdown_loky_workers", lambda: (calls.append(1), shutdown()))
+    monkeypatch.setattr(tqdm.auto, "tqdm", type("Bar", (_InterruptingBar,), {"error": error}))
+    configs = [{"sleep_s": 0.0}] + [{"sleep_s": 60.0 + i} for i in range(3)]  # the slow cells keep running
+
+    def workers():
+        return [p for p in psutil.Process().children(recursive=True) if "LokyProcess" in " ".join(p.cmdline())]
+
+    with pytest.raises(error):  # re-raised
+        S.run_sweep(_sweep_cell, configs, [0], n_jobs=2, backend="loky", progress=True)
+    assert calls == [1]
+    deadline = time.monotonic() + 10.0
+    while workers() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert workers() == []

@@ -8,15 +8,17 @@ phase statistics are measured over the following whole drive cycles covering at 
 from __future__ import annotations
 
 import math
+from collections.abc import Sized
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .._validation import check_real_number, param_array
-from ..params import LEG_NAMES, Robot
+from .._validation import check_memory, check_real_number, param_array
+from ..params import LEG_NAMES, N_LEGS, Robot
 from . import fast
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, pack
-from .equations import F_FX, F_FY, F_FZ, F_GAP, F_PX, F_PY, F_PZ, N_FOOT_OUT, N_STATE, P_DT, P_TON
+from .equations import F_FX, F_FY, F_FZ, F_GAP, F_PX, F_PY, F_PZ, N_FOOT_OUT, N_L, N_P, N_STATE, P_DT, P_TON
+from .terrain import N_TRACK
 
 DUTY_MIN, DUTY_MAX = 0.0, 1.0
 #: largest accepted time step: the dt study of notebook 00 goes up to 2e-5 s, where speeds already
@@ -74,6 +76,9 @@ class SimSettings:
 def resolve_settings(settings, kwargs) -> SimSettings:
     if settings is None:
         return SimSettings(**kwargs)
+    if not isinstance(settings, SimSettings):  # else replace() / attribute access fails obscurely
+        raise ValueError(f"settings must be a hexlib SimSettings or None, got {type(settings).__name__} "
+                         f"({settings!r}); e.g. settings=SimSettings(window_s=0.2) or the keyword window_s=0.2")
     if kwargs:
         return replace(settings, **kwargs)
     return settings
@@ -181,9 +186,22 @@ def _check_finite(robots, freq, duty, out, what="walking_speed"):
             f"{bad.size} robot(s) affected: {bad[:10].tolist()}")
 
 
-def _prepare(robots, frequency_hz, duty_cycle, s):
+def batch_bytes_per_robot(s: SimSettings, members: int = 1) -> int:
+    """A lower bound of the bytes a batch allocates per robot: the packed rows (P, LEG, TER, Y0, dt),
+    their copy for each of ``members`` runs and the kernel's outputs (numpy arrays only)."""
+    packed = N_P + N_LEGS * N_L + 2 * N_TRACK + N_STATE + 1
+    kernel = fast.N_OUT + 2 * s.n_phase * N_LEGS * fast.N_MEAS + s.n_phase
+    return 8 * (packed + members * (packed + kernel) + 2)
+
+
+def _prepare(robots, frequency_hz, duty_cycle, s, members=1):
+    sized = isinstance(robots, Sized) and not isinstance(robots, Robot)
+    if sized:  # refuse a batch that cannot fit before copying and type-checking a huge list
+        check_memory("len(robots)", len(robots), batch_bytes_per_robot(s, members), "the batch", "robot")
     robots = as_robots(robots)
     n = len(robots)
+    if not sized:
+        check_memory("len(robots)", n, batch_bytes_per_robot(s, members), "the batch", "robot")
     freq = param_array(frequency_hz, "frequency_hz", n, FREQ_MIN_HZ, FREQ_MAX_HZ, lo_open=False)
     duty = param_array(duty_cycle, "duty_cycle", n, DUTY_MIN, DUTY_MAX, lo_open=True, hi_open=True)
     dt = None if s.dt_s is None else np.full(n, float(s.dt_s))
@@ -423,7 +441,8 @@ def walking_speed(robots, frequency_hz, duty_cycle, *, settings: SimSettings | N
     """
     s = resolve_settings(settings, settings_kwargs)
     ens = as_ensemble(ensemble)
-    robots, freq, duty, dt, P, LEG, TER, Y0 = _prepare(robots, frequency_hz, duty_cycle, s)
+    robots, freq, duty, dt, P, LEG, TER, Y0 = _prepare(robots, frequency_hz, duty_cycle, s,
+                                                       1 if ens is None else ens.first)
     if isinstance(member, bool) or not isinstance(member, (int, np.integer)) or not 0 <= member <= 10_000:
         raise ValueError(f"member={member!r}: must be an integer in [0, 10000] (0 = the plain trial)")
     if ens is not None and member:
