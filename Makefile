@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv lock verify test-unit lint reproduce publish test test-slow golden bench lab clean atlas calibration citation claims book
+.PHONY: help venv lock verify test-unit lint reproduce publish test test-slow golden bench lab clean atlas calibration citation claims book dist
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -151,6 +151,9 @@ reproduce: $(EXECUTED) $(HTML) | $(STAMP) ## Execute all notebooks/NN_*.ipynb in
 	$(BIN)/python tools/reproduction_report.py
 	$(BIN)/python tools/make_book.py
 	$(BIN)/python tools/make_index.py --html-dir build/html --notebook-dir build/notebooks --fallback-dir notebooks
+
+dist: $(STAMP) ## Pack the data an installed hexlib needs -> build/dist/hexlib-data-<version>.tar.gz (python -m hexlib.data extract)
+	$(BIN)/python tools/make_dist.py
 
 book: $(STAMP) ## Build the book of the executed notebooks (Jupyter Book, offline) -> build/book/_build/html/index.html
 	$(BIN)/python tools/make_book.py

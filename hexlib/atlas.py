@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ._validation import check_generator, check_indices, check_int, check_real, param_array
+from .data import data_dir, data_rule
 from .optimize.objective import SwarmObjective
 from .optimize.space import DEFAULT_BOUNDS
 from .sensing import FootPhaseFeature, chosen_feature
@@ -58,7 +59,7 @@ ATLAS_FREQS_HZ = np.arange(50.0, 1000.0 + 1e-9, 25.0)          # 39 nodes, Hz
 ATLAS_DUTIES = np.round(np.arange(0.1, 0.9 + 1e-9, 0.1), 10)   # 9 nodes
 ATLAS_VERSION = "atlas-v1"
 #: where the pools live; ``HEXLIB_ATLAS_DIR`` overrides it (e.g. a shared file system on a cluster)
-ATLAS_DIR = Path(os.environ.get("HEXLIB_ATLAS_DIR") or Path(__file__).resolve().parent.parent / "data" / "atlas")
+ATLAS_DIR = Path(os.environ.get("HEXLIB_ATLAS_DIR") or data_dir() / "atlas")
 
 #: name -> (diversity, n_robots, seed).  d0.0 has one robot: with diversity 0 every robot is the
 #: nominal robot on the nominal terrain, so one landscape describes the whole swarm.
@@ -382,7 +383,9 @@ def load_atlas(pool: str = "d1.0", directory=None, *, check: bool = True) -> Atl
         if pool not in POOLS:  # else the hint below names a build the CLI refuses
             raise ValueError(f"pool={pool!r} is not a known pool (and {path} does not exist): "
                              f"valid pools are {sorted(POOLS)}")
-        raise FileNotFoundError(f"{path} is missing: build it with `python -m hexlib.atlas_build build --pool {pool}`")
+        raise FileNotFoundError(f"{path} is missing: {data_rule()}; HEXLIB_ATLAS_DIR moves the atlases alone. Unpack a "
+                                f"data archive there (`python -m hexlib.data extract ARCHIVE`, from `make dist` in a checkout) "
+                                f"or build it with `python -m hexlib.atlas_build build --pool {pool}`")
     st = path.stat()
     key = (str(path), st.st_mtime_ns, st.st_size)
     if key not in _CACHE:

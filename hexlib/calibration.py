@@ -21,6 +21,7 @@ import pandas as pd
 
 from ._validation import check_int
 from .cells import make_optimizer, run_cell
+from .data import data_rule
 from .landscape import FAST_MM_S, SLOW_MM_S
 from .optimize import RobotSwarmObjective
 from .params import DATA_DIR, knob_setting
@@ -63,8 +64,9 @@ def read_protocol(path: Path | str) -> dict:
         with open(path, "rb") as fh:
             proto = tomllib.load(fh)
     except FileNotFoundError:
-        raise FileNotFoundError(f"calibration protocol {path} not found; it ships with the repository "
-                                "(data/calibration.toml) - restore it with `git checkout -- data/calibration.toml`") from None
+        raise FileNotFoundError(f"calibration protocol {path} not found: {data_rule()}; in a checkout restore it with "
+                                "`git checkout -- data/calibration.toml`, elsewhere unpack a data archive "
+                                "(`python -m hexlib.data extract ARCHIVE`)") from None
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"calibration protocol {path} is not valid TOML: {e}") from None
     for key in ("knobs", "targets", "procedure", "held_out"):
@@ -433,7 +435,8 @@ def load_tables(directory: Path | str | None = None, amendment: int | None = Non
     flag = "" if amendment is None else f" --amendment {amendment}"
     stamp = d / "inputs_digest.txt"
     if not stamp.exists():
-        raise FileNotFoundError(f"{stamp} is missing: run `make calibration` "
+        raise FileNotFoundError(f"{stamp} is missing ({data_rule()}): unpack a data archive "
+                                "(`python -m hexlib.data extract ARCHIVE`) or run `make calibration` "
                                 "(python -m hexlib.calibration run screen|refine|confirm|heldout)")
     from .sensing import stamp_is_current
 
@@ -448,7 +451,8 @@ def load_tables(directory: Path | str | None = None, amendment: int | None = Non
         if not path.exists():
             if required is not None and name not in required:
                 continue
-            raise FileNotFoundError(f"{path} is missing: run `python -m hexlib.calibration run {stage}{flag}`")
+            raise FileNotFoundError(f"{path} is missing ({data_rule()}): unpack a data archive "
+                                    f"(`python -m hexlib.data extract ARCHIVE`) or run `python -m hexlib.calibration run {stage}{flag}`")
         out[name] = json.loads(path.read_text()) if path.suffix == ".json" else pd.read_csv(path)
     return out
 

@@ -31,6 +31,7 @@ import pandas as pd
 from scipy import stats
 
 from ._validation import check_generator, check_int
+from .data import data_rule
 from .params import DATA_DIR
 from .sensing import feature_stamp
 from .statistics import paired_difference, t_interval
@@ -68,7 +69,9 @@ def load_claims(path: Path | str = CLAIMS_FILE) -> dict:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
-        raise FileNotFoundError(f"{path} is missing: it holds the pre-registered claims (restore it from git)") from None
+        raise FileNotFoundError(f"{path} is missing: it holds the pre-registered claims; {data_rule()}; in a "
+                                "checkout restore it from git, elsewhere unpack a data archive "
+                                "(`python -m hexlib.data extract ARCHIVE`)") from None
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{path} is not valid TOML ({e}); restore it from git") from None
 
@@ -249,7 +252,8 @@ def load_simulator_table(directory: Path | str | None = None) -> pd.DataFrame:
     path, stamp = d / "fig10_simulator.csv", d / "fig10_simulator_digest.txt"
     for p in (path, stamp):
         if not p.exists():
-            raise FileNotFoundError(f"{p} is missing: run `python -m hexlib.claims simulate` (make claims)")
+            raise FileNotFoundError(f"{p} is missing ({data_rule()}): unpack a data archive "
+                                    "(`python -m hexlib.data extract ARCHIVE`) or run `python -m hexlib.claims simulate` (make claims)")
     from .sensing import stamp_is_current
 
     ok, why = stamp_is_current(stamp.read_text(), simulator_digest())

@@ -20,14 +20,16 @@ from importlib import resources
 from pathlib import Path
 
 from ._validation import check_real_number
+from .data import data_dir
 
 #: the parameter files ship inside the package (importlib.resources), so a wheel install works anywhere
 PACKAGE_DATA = resources.files("hexlib") / "data"
 NOMINAL_FILE = PACKAGE_DATA / "nominal_robot.toml"
 VARIANCE_FILE = PACKAGE_DATA / "swarm_variance.toml"
 VARIANTS_FILE = PACKAGE_DATA / "model_variants.toml"
-#: the repository's data/ folder (studies' inputs and results); exists in a checkout only
-DATA_DIR = Path(__file__).resolve().parents[1] / "data"
+#: the data directory (atlases, calibration and claims tables and their registrations), by the one rule
+#: of :mod:`hexlib.data`: $HEXLIB_DATA_DIR, else the checkout's data/, else a per-user directory
+DATA_DIR = data_dir()
 
 LEG_NAMES = ("L1", "L2", "L3", "R1", "R2", "R3")
 #: tripod membership of each leg in LEG_NAMES order: A = {L1, R2, L3}, B = {R1, L2, R3}

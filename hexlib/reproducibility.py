@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .data import data_dir
+
 #: the agreement rule between environments: |stored - fresh| <= max(ABS_FLOOR_MM_S, N_SE * combined SE)
 ABS_FLOOR_MM_S = 0.01
 N_SE = 4.0
@@ -36,7 +38,7 @@ CHECK_MEMBERS = 32
 BIT_FIELDS = ("python", "numpy", "scipy", "numba", "llvmlite", "blas", "cpu_model", "numba_cpu", "isa_level", "machine")
 
 LOCK_FILE = Path(__file__).resolve().parents[1] / "requirements.lock"
-REGISTRATION_FILE = Path(__file__).resolve().parents[1] / "data" / "reproducibility.toml"
+REGISTRATION_FILE = data_dir() / "reproducibility.toml"  # the data directory's (hexlib.data)
 
 
 def registration(path: Path | str = REGISTRATION_FILE) -> dict:
@@ -48,8 +50,11 @@ def registration(path: Path | str = REGISTRATION_FILE) -> dict:
         with path.open("rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
-        raise FileNotFoundError(f"{path} not found: it ships with the repository; restore it with "
-                                "`git checkout -- data/reproducibility.toml`") from None
+        from .data import data_rule
+
+        raise FileNotFoundError(f"{path} not found: {data_rule()}; in a checkout restore it with "
+                                "`git checkout -- data/reproducibility.toml`, elsewhere unpack a data archive "
+                                "(`python -m hexlib.data extract ARCHIVE`)") from None
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{path} is not valid TOML: {e}") from None
 

@@ -94,7 +94,8 @@ def test_stale_or_missing_tables_are_refused(tmp_path):
     with pytest.raises(cal.StaleCalibrationError, match="sensing feature"):
         cal.load_tables(tmp_path)
     (tmp_path / "inputs_digest.txt").write_text(cal.protocol_digest() + "\nsensing_feature z_L3_340\n")
-    with pytest.raises(FileNotFoundError, match=r"stage1_runs.csv is missing: run `python -m hexlib.calibration run screen`"):
+    missing = r"stage1_runs.csv is missing \(hexlib looks for its data in \$HEXLIB_DATA_DIR.*run `python -m hexlib.calibration run screen`"
+    with pytest.raises(FileNotFoundError, match=missing):
         cal.load_tables(tmp_path)
 
 

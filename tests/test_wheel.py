@@ -27,3 +27,34 @@ def test_wheel_works_outside_the_checkout(tmp_path):
     assert Path(where) == (site / "hexlib").resolve()  # the wheel, not the checkout
     assert version != "0+unknown"
     assert float(speed) == float(speed)  # finite number, not NaN
+
+
+def test_wheel_finds_its_data_by_the_one_rule(tmp_path):
+    """Outside the checkout a wheel has no atlases: the message names the rule and HEXLIB_DATA_DIR; after
+    `python -m hexlib.data extract` of the checkout's data archive (make dist) into HEXLIB_DATA_DIR, a
+    tabulated swarm runs, bit-identical to the checkout's, and nothing was written into the package."""
+    wheels = tmp_path / "wheels"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels),
+                    str(ROOT)], check=True, cwd=tmp_path)
+    site = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site),
+                    str(next(wheels.glob("hexlib-*.whl")))], check=True, cwd=tmp_path)
+    subprocess.run([sys.executable, str(ROOT / "tools" / "make_dist.py"), "--out", str(tmp_path / "dist")], check=True)
+    archive = next((tmp_path / "dist").glob("hexlib-data-*.tar.gz"))
+    code = ("import numpy as np; from hexlib.atlas import load_atlas, AtlasObjective; a = load_atlas('d1.0'); "
+            "o = AtlasObjective(a, a.draw_swarm(20, np.random.default_rng(1))); "
+            "print(repr(float(o.evaluate(np.full(20, 333.0), np.full(20, 0.42)).speed_mm_s.sum())))")
+    env = {"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "HEXLIB_DATA_DIR": str(tmp_path / "hexdata")}
+    missing = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, env=env)
+    assert missing.returncode != 0 and "HEXLIB_DATA_DIR" in missing.stderr and "hexlib.data extract" in missing.stderr
+    ex = subprocess.run([sys.executable, "-m", "hexlib.data", "extract", str(archive)], cwd=tmp_path, capture_output=True,
+                        text=True, env=env)
+    assert ex.returncode == 0, ex.stderr
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    here = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert out.stdout == here.stdout  # the same table, read from the data directory
+    assert not list((site / "hexlib").rglob("*.npz"))  # nothing written into the installed package
+    where = subprocess.run([sys.executable, "-m", "hexlib.data", "where"], cwd=tmp_path, capture_output=True,
+                           text=True, env=env).stdout
+    assert str(tmp_path / "hexdata") in where

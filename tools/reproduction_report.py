@@ -9,7 +9,8 @@ beside it: a confidence interval (``ci_lo``/``ci_hi`` for the row's estimate, ``
 ``lo``/``hi`` for ``mean``) or an SD over ``n_seeds`` seeds (``<col>_sd``, as SE = SD / sqrt(n)); a
 value is within when the two runs differ by at most max(floor, 4 combined SE), with an interval's SE
 taken as its half-width / 1.96; the floor is the re-simulation rule's 0.01 mm/s for columns in mm/s
-(``*_mm_s``) and 0 for every other column (fractions, ratios, iterations, p-values have other units).  Values the table states no uncertainty for are counted apart as
+(``*_mm_s``) and 0 for every other column (fractions, ratios, iterations, p-values have other units).
+Values the table states no uncertainty for are counted apart as
 "changed, no stated uncertainty" (a single simulated trial moves by up to 10-20 % on another machine;
 the verdicts built from them are what is judged).  Every verdict of notebooks 03 and 13 (columns
 ``verdict`` and ``claim_verdict``) is listed as same or changed; a changed verdict makes ``--strict``
