@@ -274,3 +274,23 @@ def check_real_number(name: str, value, lo: float, hi: float, unit: str = "", *,
     if not ok:
         raise ValueError(f"{name}={value!r} is invalid: valid range is {interval}{u}")
     return v
+
+
+def read_toml(path, *, what: str, missing: str, fix: str) -> dict:
+    """The one TOML reader: ``what`` names the file's role (e.g. "parameter file"); a missing file
+    raises FileNotFoundError with ``missing`` (where it should come from), an unreadable or invalid one
+    ValueError with ``fix``; both name the file."""
+    import tomllib
+    from pathlib import Path
+
+    path = Path(path) if not hasattr(path, "read_bytes") else path
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{what} {path} not found: {missing}") from None
+    except OSError as e:
+        raise ValueError(f"{what} {path} cannot be read ({type(e).__name__}: {e}); {fix}") from None
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+        raise ValueError(f"{what} {path} is not valid TOML ({e}); {fix}") from None

@@ -13,13 +13,12 @@ parameter files.
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ._validation import check_int
+from ._validation import check_int, read_toml
 from .cells import make_optimizer, run_cell
 from .data import data_rule
 from .landscape import FAST_MM_S, SLOW_MM_S
@@ -60,15 +59,9 @@ def load_protocol(path: Path | str = CALIBRATION_FILE, amendment: int | None = N
 
 def read_protocol(path: Path | str) -> dict:
     path = Path(path)
-    try:
-        with open(path, "rb") as fh:
-            proto = tomllib.load(fh)
-    except FileNotFoundError:
-        raise FileNotFoundError(f"calibration protocol {path} not found: {data_rule()}; in a checkout restore it with "
-                                "`git checkout -- data/calibration.toml`, elsewhere unpack a data archive "
-                                "(`python -m hexlib.data extract ARCHIVE`)") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"calibration protocol {path} is not valid TOML: {e}") from None
+    restore = "in a checkout restore it with `git checkout -- data/calibration.toml`"
+    proto = read_toml(path, what="calibration protocol", fix=restore,
+                      missing=f"{data_rule()}; {restore}, elsewhere unpack a data archive (`python -m hexlib.data extract ARCHIVE`)")
     for key in ("knobs", "targets", "procedure", "held_out"):
         if key not in proto:
             raise ValueError(f"calibration protocol {path} has no [{key}] section")

@@ -23,14 +23,13 @@ import argparse
 import hashlib
 import json
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy import stats
 
-from ._validation import check_generator, check_int
+from ._validation import check_generator, check_int, read_toml
 from .data import data_rule
 from .params import DATA_DIR
 from .sensing import feature_stamp
@@ -64,16 +63,9 @@ class StaleClaimsError(ValueError):
 
 def load_claims(path: Path | str = CLAIMS_FILE) -> dict:
     """The frozen rules (``claims``), their interpretation and meta data."""
-    path = Path(path)
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{path} is missing: it holds the pre-registered claims; {data_rule()}; in a "
-                                "checkout restore it from git, elsewhere unpack a data archive "
-                                "(`python -m hexlib.data extract ARCHIVE`)") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"{path} is not valid TOML ({e}); restore it from git") from None
+    return read_toml(path, what="claims registration", fix="in a checkout restore it from git",
+                     missing=f"it holds the pre-registered claims; {data_rule()}; in a checkout restore it from git, "
+                             "elsewhere unpack a data archive (`python -m hexlib.data extract ARCHIVE`)")
 
 
 # ---------------------------------------------------------------------------------------- the blocks

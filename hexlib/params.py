@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
 from pathlib import Path
 
-from ._validation import check_real_number
+from ._validation import check_real_number, read_toml
 from .data import data_dir
 
 #: the parameter files ship inside the package (importlib.resources), so a wheel install works anywhere
@@ -241,14 +240,8 @@ class Robot:
 def load_package_toml(path: Path) -> dict:
     """A data file of the package (``hexlib/data/*.toml``), read once per session; a missing file or a
     syntax error names the file and how to restore it."""
-    try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise FileNotFoundError(f"parameter file {path} not found: it ships with the repository; restore it "
-                                f"with `git checkout -- hexlib/data/{Path(path).name}`") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"parameter file {path} is not valid TOML: {e}") from None
+    restore = f"it ships with the package; restore it with `git checkout -- hexlib/data/{Path(path).name}`"
+    return read_toml(path, what="parameter file", missing=restore, fix=restore)
 
 
 

@@ -43,20 +43,13 @@ REGISTRATION_FILE = data_dir() / "reproducibility.toml"  # the data directory's 
 
 def registration(path: Path | str = REGISTRATION_FILE) -> dict:
     """The registered reproducibility rules (``data/reproducibility.toml``)."""
-    import tomllib
 
-    path = Path(path)
-    try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        from .data import data_rule
+    from ._validation import read_toml
+    from .data import data_rule
 
-        raise FileNotFoundError(f"{path} not found: {data_rule()}; in a checkout restore it with "
-                                "`git checkout -- data/reproducibility.toml`, elsewhere unpack a data archive "
-                                "(`python -m hexlib.data extract ARCHIVE`)") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"{path} is not valid TOML: {e}") from None
+    restore = "in a checkout restore it with `git checkout -- data/reproducibility.toml`"
+    return read_toml(path, what="reproducibility rules", fix=restore,
+                     missing=f"{data_rule()}; {restore}, elsewhere unpack a data archive (`python -m hexlib.data extract ARCHIVE`)")
 
 
 def _isa_level(flags: set[str], machine: str) -> str:

@@ -539,15 +539,13 @@ def ensemble_coverage(pools=("d0.5", "d1.0", "d2.0", "d1.0-uncal"), n_random: in
 def prototype_reference() -> dict:
     """The prototype simulator's reference numbers (``hexlib/data/prototype_reference.toml``): the leg
     modes, the D = 0.5 speed sweep and the duty-cycle check notebook 00 compares hexlib against."""
-    import tomllib
     from importlib.resources import files
 
+    from .._validation import read_toml
+
     path = files("hexlib") / "data" / "prototype_reference.toml"
-    try:
-        ref = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as e:
-        raise ValueError(f"{path} cannot be read ({type(e).__name__}: {e}): restore it with "
-                         "`git checkout -- hexlib/data/prototype_reference.toml`") from None
+    restore = "restore it with `git checkout -- hexlib/data/prototype_reference.toml`"
+    ref = read_toml(path, what="prototype reference", missing=restore, fix=restore)
     sweep = ref["speed_sweep"]
     if len(sweep["frequency_hz"]) != len(sweep["speed_mm_s"]):
         raise ValueError(f"{path}: [speed_sweep] frequency_hz and speed_mm_s differ in length")
