@@ -1,10 +1,9 @@
 """The one home of argument checks (numpy only, no heavy imports).
 
 Every check raises ``ValueError`` whose message names the offending argument, its value and
-the valid range. Two message styles are kept for their callers: the optimisers' style
-(``check_real``, ``check_int``, ``check_choice``: "name must be in [low, high]; got value")
-and the simulator's ("name=value is invalid: valid range is [lo, hi]": ``check_real_number``,
-``check_in_range``, ``param_array``, per robot for arrays). ``check_generator`` is the single
+the valid range. One scalar check, ``check_real(value, name, low=, high=, unit=)`` ("name=value is
+invalid: valid range is [lo, hi]"); ``check_int``, ``check_choice``, ``check_in_range`` and
+``param_array`` (per robot, for arrays) beside it. ``check_generator`` is the single
 "rng must be a numpy.random.Generator" check; ``check_indices`` checks index arrays and
 ``check_memory`` refuses requests that could not fit in memory before anything is allocated.
 """
@@ -28,7 +27,6 @@ __all__ = [
     "check_memory",
     "check_progress",
     "check_real",
-    "check_real_number",
     "grid_axis",
     "memory_limit_bytes",
     "param_array",
@@ -38,29 +36,24 @@ __all__ = [
 PARAMETER_NAMES = ("frequency_hz", "duty_cycle")
 
 
-def check_real(value, name, *, low=None, high=None, low_open=False, high_open=False):
-    """Return ``value`` as a float after checking it is a finite real in the range.
+def check_real(value, name, *, low=None, high=None, low_open=False, high_open=False, unit: str = ""):
+    """Return ``value`` as a float after checking it is a finite real (not bool, str or None) in the range;
+    else a ValueError naming the parameter, the value and the valid range (``unit`` after it).
 
     ``low``/``high`` are the bounds (``None`` = unbounded); ``low_open``/``high_open``
-    make the corresponding bound exclusive.
+    make the corresponding bound exclusive. The project's one scalar check.
     """
-    interval = (
-        ("(" if low_open else "[")
-        + ("-inf" if low is None else repr(float(low)))
-        + ", "
-        + ("inf" if high is None else repr(float(high)))
-        + (")" if high_open or high is None else "]")
-    )
+    interval = (("(" if low_open or low is None else "[") + ("-inf" if low is None else f"{float(low):g}") + ", "
+                + ("inf" if high is None else f"{float(high):g}") + (")" if high_open or high is None else "]"))
+    u = f" {unit}" if unit else ""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a real number in {interval}; got {value!r}")
-    value = float(value)
-    if not np.isfinite(value):
-        raise ValueError(f"{name} must be a finite real number in {interval}; got {value!r}")
-    too_low = low is not None and (value <= low if low_open else value < low)
-    too_high = high is not None and (value >= high if high_open else value > high)
-    if too_low or too_high:
-        raise ValueError(f"{name} must be in {interval}; got {value!r}")
-    return value
+        raise ValueError(f"{name}={value!r} is not a number: valid range is {interval}{u}")
+    v = float(value)
+    too_low = low is not None and (v <= low if low_open else v < low)
+    too_high = high is not None and (v >= high if high_open else v > high)
+    if not np.isfinite(v) or too_low or too_high:
+        raise ValueError(f"{name}={value!r} is invalid: valid range is {interval}{u}")
+    return v
 
 
 def check_int(value, name, *, low=None, high=None):
@@ -259,21 +252,6 @@ def grid_axis(name: str, value, lo: float, hi: float, *, lo_open: bool = False, 
     if a.ndim != 1 or a.size == 0:
         raise ValueError(f"{name} must be a scalar or a non-empty 1-d sequence, got shape {a.shape}")
     return check_in_range(name, a, lo, hi, lo_open=lo_open, hi_open=hi_open)
-
-
-def check_real_number(name: str, value, lo: float, hi: float, unit: str = "", *, lo_open=False,
-                      hi_open=False) -> float:
-    """``value`` as a float if it is a real number (not bool, str or None) in [lo, hi] (ends open on
-    request); else a ValueError naming the parameter, the value and the range."""
-    u = f" {unit}" if unit else ""
-    interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name}={value!r} is not a number: valid range is {interval}{u}")
-    v = float(value)
-    ok = np.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
-    if not ok:
-        raise ValueError(f"{name}={value!r} is invalid: valid range is {interval}{u}")
-    return v
 
 
 def read_toml(path, *, what: str, missing: str, fix: str) -> dict:

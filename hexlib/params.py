@@ -18,7 +18,7 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 
-from ._validation import check_real_number, read_toml
+from ._validation import check_real, read_toml
 from .data import data_dir
 
 #: the parameter files ship inside the package (importlib.resources), so a wheel install works anywhere
@@ -38,7 +38,7 @@ N_LEGS = 6
 
 def _check(name: str, value: float, lo: float, hi: float, *, lo_open=False, hi_open=False) -> None:
     """Raise ValueError unless ``value`` is a finite real number inside the stated interval."""
-    check_real_number(name, value, lo, hi, lo_open=lo_open, hi_open=hi_open)
+    check_real(value, name, low=lo, high=hi, low_open=lo_open, high_open=hi_open)
 
 
 def _check_pos(name: str, value: float, hi: float = math.inf) -> None:

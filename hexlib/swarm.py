@@ -12,7 +12,7 @@ import numbers
 import numpy as np
 
 from . import params
-from ._validation import check_generator, check_memory, check_real_number
+from ._validation import check_generator, check_memory, check_real
 from .params import N_LEGS, LegVariation, Robot, model_variant, nominal_robot, variance_spec
 
 #: memory of one sampled Robot (its dataclasses and tuples), a lower bound: tracemalloc measures 2.2 kB
@@ -112,7 +112,7 @@ def sample_swarm(n: int, rng: np.random.Generator, diversity: float = 1.0, base:
             or int(n) != n or n < 1:
         raise ValueError(f"n={n!r} is invalid: the number of robots must be an integer >= 1")
     check_memory("n", int(n), ROBOT_BYTES, f"{int(n)} robots", "robot")
-    diversity = check_real_number("diversity", diversity, 0.0, 5.0)
+    diversity = check_real(diversity, "diversity", low=0.0, high=5.0)
     base = base or nominal_robot()
     if not isinstance(base, Robot):
         raise ValueError(f"base must be a hexlib Robot, got {type(base).__name__}")

@@ -57,11 +57,11 @@ def test_bad_configuration_raises_value_error_naming_parameter(cls, kwargs, name
 
 
 def test_error_message_states_the_valid_range():
-    with pytest.raises(ValueError, match=r"w_swarm must be in \[0\.0, inf\)"):
+    with pytest.raises(ValueError, match=r"w_swarm=-1 is invalid: valid range is \[0, inf\)"):
         ParticleSwarm(w_swarm=-1)
     with pytest.raises(ValueError, match=r"max_group must be an integer in \[1, inf\]"):
         ClusteredParticleSwarm(max_group=0)
-    with pytest.raises(ValueError, match=r"cooling must be in \(0\.0, 1\.0\)"):
+    with pytest.raises(ValueError, match=r"cooling=1.5 is invalid: valid range is \(0, 1\)"):
         SimulatedAnnealing(cooling=1.5)
 
 

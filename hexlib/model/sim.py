@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .._validation import check_memory, check_real_number, param_array
+from .._validation import check_memory, check_real, param_array
 from ..params import LEG_NAMES, N_LEGS, Robot
 from . import fast
 from .assemble import FREQ_MAX_HZ, FREQ_MIN_HZ, pack
@@ -51,15 +51,15 @@ class SimSettings:
 
     def __post_init__(self):
         for name, lo, hi in (("settle_s", 0.0, 10.0), ("transient_s", 0.0, 100.0), ("window_s", 1e-4, 100.0)):
-            check_real_number(name, getattr(self, name), lo, hi, "s")
+            check_real(getattr(self, name), name, low=lo, high=hi, unit="s")
         # coarser steps bias the speeds (dt 1e-4 s moves the nominal 200 Hz speed from 6.2 to 4.0 mm/s;
         # notebook 00 shows the dt sensitivity): refuse them instead of returning biased numbers
         if self.dt_s is not None:
-            check_real_number("dt_s", self.dt_s, 1e-8, DT_MAX_ACCURATE_S, "s (or None for the automatic step; "
-                              f"steps above {DT_MAX_ACCURATE_S:g} s bias the speeds)")
-        check_real_number("steps_per_period", self.steps_per_period, 5, 1e4)
-        check_real_number("dt_max_s", self.dt_max_s, 1e-8, DT_MAX_ACCURATE_S,
-                          f"s (steps above {DT_MAX_ACCURATE_S:g} s bias the speeds)")
+            check_real(self.dt_s, "dt_s", low=1e-8, high=DT_MAX_ACCURATE_S, unit="s (or None for the automatic step; "
+                       f"steps above {DT_MAX_ACCURATE_S:g} s bias the speeds)")
+        check_real(self.steps_per_period, "steps_per_period", low=5, high=1e4)
+        check_real(self.dt_max_s, "dt_max_s", low=1e-8, high=DT_MAX_ACCURATE_S,
+                   unit=f"s (steps above {DT_MAX_ACCURATE_S:g} s bias the speeds)")
         if isinstance(self.n_phase, bool) or int(self.n_phase) != self.n_phase or not 4 <= self.n_phase <= 360:
             raise ValueError(f"n_phase={self.n_phase!r}: must be an integer in [4, 360]")
         object.__setattr__(self, "n_phase", int(self.n_phase))
@@ -267,7 +267,7 @@ class Ensemble:
     def __post_init__(self):
         if self.kind not in ("phase", "dt", "drive_start"):
             raise ValueError(f"Ensemble kind={self.kind!r}: valid values are 'phase', 'dt', 'drive_start'")
-        check_real_number("drive_shift_s", self.drive_shift_s, 1e-7, 1e-2, "s")
+        check_real(self.drive_shift_s, "drive_shift_s", low=1e-7, high=1e-2, unit="s")
         if self.kind == "drive_start" and self.drive_shift_s * (self.offset + self.size) > 1.0:
             raise ValueError(f"Ensemble drive_shift_s={self.drive_shift_s:g} s x (offset {self.offset} + size {self.size}) "
                              "delays the drive by more than 1 s: valid range is drive_shift_s * (offset + size) <= 1 s")
@@ -277,8 +277,8 @@ class Ensemble:
                 raise ValueError(f"Ensemble {name}={v!r}: must be an integer in [{lo}, {hi}]")
         if self.first > self.size:
             raise ValueError(f"Ensemble first={self.first} exceeds size={self.size}: first must be in [2, size]")
-        check_real_number("agree_mm_s", self.agree_mm_s, 0.0, 100.0, "mm/s")
-        check_real_number("agree_rel", self.agree_rel, 0.0, 1.0)
+        check_real(self.agree_mm_s, "agree_mm_s", low=0.0, high=100.0, unit="mm/s")
+        check_real(self.agree_rel, "agree_rel", low=0.0, high=1.0)
 
     def needs_all(self, first_speeds_mm_s) -> np.ndarray:
         """The adaptive rule: True for every robot (row of the first members' speeds) whose first
