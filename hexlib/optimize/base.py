@@ -21,15 +21,14 @@ from __future__ import annotations
 import inspect
 
 import numpy as np
-import pandas as pd
 
 from .._validation import auto_progress_allowed, check_generator, check_int, check_progress
 from .objective import SwarmObjective, as_objective
-from .result import HISTORY_COLUMNS, SwarmOptimizationResult
-from .session import SwarmSession
+from .result import SwarmOptimizationResult
+from .session import RunState, SwarmSession
 from .space import SearchSpace
 
-__all__ = ["BaseSwarmOptimizer", "RunState"]
+__all__ = ["BaseSwarmOptimizer", "RunState"]  # RunState lives in .session (the run in progress)
 
 #: with ``progress="auto"`` a bar appears once a run has lasted this long (s)
 AUTO_PROGRESS_SECONDS = 5.0
@@ -62,64 +61,6 @@ class _Progress:
     def close(self):
         if self.bar is not None:
             self.bar.close()
-
-
-class History:
-    """Collects per-iteration arrays and builds the tidy history DataFrame."""
-
-    def __init__(self, n_robots, extra_columns=()):
-        self.n = n_robots
-        self.rows = []
-        self.extra_columns = tuple(extra_columns)
-
-    def record(self, iteration, x, speed, best_speed, best_x, group=None, accepted=None, **extra):
-        n = self.n
-        row = {
-            "iteration": np.full(n, iteration, dtype=np.int64),
-            "robot": np.arange(n, dtype=np.int64),
-            "frequency_hz": np.array(x[:, 0], dtype=float),
-            "duty_cycle": np.array(x[:, 1], dtype=float),
-            "speed_mm_s": np.array(speed, dtype=float),
-            "best_speed_mm_s": np.array(best_speed, dtype=float),
-            "best_frequency_hz": np.array(best_x[:, 0], dtype=float),
-            "best_duty_cycle": np.array(best_x[:, 1], dtype=float),
-            "group": (np.full(n, -1, dtype=np.int64) if group is None else np.asarray(group, dtype=np.int64)),
-            "accepted": None if accepted is None else np.asarray(accepted, dtype=bool),
-        }
-        for key in self.extra_columns:
-            row[key] = np.broadcast_to(np.asarray(extra[key], dtype=float), (n,)).copy()
-        self.rows.append(row)
-
-    def frame(self) -> pd.DataFrame:
-        cols = {}
-        for key in HISTORY_COLUMNS + self.extra_columns:
-            if key == "accepted":
-                values = np.concatenate(
-                    [np.zeros(self.n, bool) if r[key] is None else r[key] for r in self.rows]
-                )
-                missing = np.concatenate([np.full(self.n, r[key] is None) for r in self.rows])
-                cols[key] = pd.arrays.BooleanArray(values, missing)
-            else:
-                cols[key] = np.concatenate([r[key] for r in self.rows])
-        return pd.DataFrame(cols)
-
-
-class RunState:
-    """Mutable per-run state shared by the run loop and an algorithm's hooks.
-
-    The loop owns ``n_robots``, ``n_iterations``, ``rng`` and the personal
-    bests (``best_speed``, ``best_x``, and ``improved``: which robots improved at the latest
-    evaluation); the hooks keep their own state as further attributes (PSO's unit
-    positions and velocities, SA's chain, the optuna studies, ...).
-    """
-
-    def __init__(self, n_robots, n_iterations, rng):
-        self.n_robots = n_robots
-        self.n_iterations = n_iterations
-        self.rng = rng
-        self.best_speed = None
-        self.best_x = None
-        self.improved = None
 
 
 class BaseSwarmOptimizer:
