@@ -14,14 +14,18 @@ def test_readme_results_block_matches_csvs():
 
 
 def test_results_block_has_every_claim():
-    """Every claim of the frozen rules file has a row with a verdict word in the README table."""
+    """Every claim of the frozen rules file has a row, under its short name, with a verdict word and its
+    rule text (behind a details element) in the README table."""
     import tomllib
+
+    from hexlib.book.claims import CLAIM_TITLES
 
     text = (ROOT / "README.md").read_text()
     block = text.split("<!-- results:start -->", 1)[1].split("<!-- results:end -->", 1)[0]
     claims = tomllib.loads((ROOT / "data" / "claims.toml").read_text())["claims"]
     for name, c in claims.items():
-        rows = [line for line in block.splitlines() if line.startswith(f"| {c['paper']} (")]
+        rows = [line for line in block.splitlines() if line.startswith(f"| {CLAIM_TITLES[name]} |")]
+        assert rows and all(f"<details><summary>rule</summary>{c['paper']}" in line and c["rule"] in line for line in rows), name
         assert rows, name
         assert all(any(w in line for w in ("**reproduced**", "**not reproduced**", "**not shown**",
                                            "**contradicted**", "**reported**")) for line in rows), name

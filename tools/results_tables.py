@@ -69,8 +69,11 @@ def _size_text(size: str) -> str:
 
 
 def claims_rows():
-    """Every claim of data/claims.toml with its frozen rule and verdict (notebook 13), and the verdict of the
-    same rule on the model before calibration (sensitivity)."""
+    """Every claim of data/claims.toml, one row per claim and swarm size: its short name, the verdict of
+    its frozen rule (notebook 13), our estimate, the same rule on the model before calibration, and the
+    rule itself behind a details element."""
+    from hexlib.book.claims import CLAIM_TITLES
+
     j = _csv("13_claims.csv")
     if j is None:
         return []
@@ -86,8 +89,8 @@ def claims_rows():
         u_r = before.get((r["claim"], size))  # the same swarm size only (the old pool holds 160 robots)
         ub = "—" if u_r is None else f"{u_r['verdict']}: {u_r['ours']}"
         role = "calibration target: reported, not evidence" if r["role"].startswith("calibration") else r["role"]
-        rows.append((f"{r['paper']} ({r['where']}) — {_size_text(size)}", ours,
-                     f"**{r['verdict']}**{ph}", f"{role}; rule: {r['rule']}", ub))
+        rule = (f"<details><summary>rule</summary>{r['paper']} ({r['where']}). {role}; rule: {r['rule']}</details>")
+        rows.append((CLAIM_TITLES.get(r["claim"], r["claim"]), _size_text(size), f"**{r['verdict']}**{ph}", ours, ub, rule))
     return rows
 
 
@@ -99,9 +102,9 @@ def render() -> str:
     lines += ["", "**Every claim by its frozen rule (`data/claims.toml`, notebook 13), on the calibrated model.** Ours: mean "
               "[95 % CI] over independent swarms; the last column applies the same rule to the model before calibration "
               "(`d1.0-uncal`, 50-robot swarms).", "",
-              "| Claim of the paper (where) | Ours | Verdict | Role and rule | Before calibration |", "|---|---|---|---|---|"]
-    for claim, ours, verdict, rule, before in claims_rows():
-        lines.append(f"| {claim} | {ours} | {verdict} | {rule} | {before} |")
+              "| Claim | Swarm | Verdict | Ours | Before calibration | Rule |", "|---|---|---|---|---|---|"]
+    for claim, size, verdict, ours, before, rule in claims_rows():
+        lines.append(f"| {claim} | {size} | {verdict} | {ours} | {before} | {rule} |")
     # wall times are machine facts, not results: `make reproduce` leaves them in build/timings/ and
     # `make bench` in build/bench.csv, so an unchanged tree stays unchanged (git status clean)
     parts = [] if CHECK_ONLY else sorted((ROOT / "build" / "timings").glob("*.csv"))
