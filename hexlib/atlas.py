@@ -123,7 +123,7 @@ def _channels():
 CHANNELS = _channels()
 CHANNEL_NAMES = tuple(c.name for c in CHANNELS)
 #: the valid values of AtlasObjective(feature=...), for its error message
-_FEATURE_FORMS = 'None, a channel name, a list of channel names, "hidden" or "landscape"'
+_FEATURE_FORMS = 'None, a FootPhaseFeature, a channel name, a list of them, "hidden" or "landscape"'
 
 
 # ---------------------------------------------------------------------------- hidden parameters
@@ -438,8 +438,9 @@ class AtlasObjective(SwarmObjective):
     atlas : Atlas
     robots : sequence of int
         Pool indices of the swarm's robots (repeats allowed: identical robots).
-    feature : None, str, sequence of str, "hidden" or "landscape"
-        Sensing returned with ``need_feature``: one channel name (e.g. ``"z_L3_340"``), several
+    feature : None, FootPhaseFeature, str, a sequence of them, "hidden" or "landscape"
+        Sensing returned with ``need_feature``: a :class:`hexlib.sensing.FootPhaseFeature` (its stored
+        channel) or one channel name (e.g. ``"z_L3_340"``), several
         (an ``(n, k)`` feature), ``"hidden"`` (the robots' true fabrication/terrain parameters,
         standardised over the pool; an upper bound no real robot has) or ``"landscape"`` (each
         robot's whole tabulated speed landscape: the similarity the clustering is trying to guess).
@@ -464,6 +465,11 @@ class AtlasObjective(SwarmObjective):
             g = atlas.frequency_hz if name == "frequency_hz" else atlas.duty_cycle
             if lo < g[0] - 1e-12 or hi > g[-1] + 1e-12:
                 raise ValueError(f"the atlas grid {g[0]}..{g[-1]} does not cover the {name} bounds {lo}..{hi}")
+        # a FootPhaseFeature (the feature's one type) reads its stored channel
+        if isinstance(feature, FootPhaseFeature):
+            feature = feature.channel_name
+        elif isinstance(feature, (list, tuple)) and any(isinstance(f, FootPhaseFeature) for f in feature):
+            feature = [f.channel_name if isinstance(f, FootPhaseFeature) else f for f in feature]
         names = [feature] if isinstance(feature, str) else None
         if feature is not None and names is None:
             try:

@@ -165,3 +165,15 @@ def test_committed_pools_sliding_robots():
     assert not load_atlas("d1.0").slides_on_slope().any()
     assert not load_atlas("d0.5").slides_on_slope().any()
     assert load_atlas("d2.0").slides_on_slope().sum() == 7
+
+
+def test_a_feature_object_reads_its_channel(syn):
+    """The feature is named by its type: a FootPhaseFeature reads the channel it is stored under."""
+    from hexlib.sensing import chosen_feature
+
+    f, d = np.full(4, 420.0), np.full(4, 0.33)
+    by_type = AtlasObjective(syn, [0, 1, 2, 3], feature=chosen_feature()).evaluate(f, d, need_feature=True)
+    by_name = AtlasObjective(syn, [0, 1, 2, 3], feature=chosen_feature().channel_name).evaluate(f, d, need_feature=True)
+    np.testing.assert_array_equal(by_type.feature, by_name.feature)
+    two = AtlasObjective(syn, [0, 1], feature=[chosen_feature(), "contact_fraction"]).evaluate(f[:2], d[:2], need_feature=True)
+    assert two.feature.shape == (2, 2)

@@ -127,7 +127,7 @@ def test_atlas_valid_robot_indices_unchanged(syn_atlas):
 def test_atlas_feature_of_the_wrong_type_lists_the_valid_forms(syn_atlas):
     from hexlib.atlas import AtlasObjective
 
-    forms = r'None, a channel name, a list of channel names, "hidden" or "landscape"'
+    forms = r'None, a FootPhaseFeature, a channel name, a list of them, "hidden" or "landscape"'
     with pytest.raises(ValueError, match=rf"feature must be {forms}; got 5$"):
         AtlasObjective(syn_atlas, [0, 1], feature=5)
     with pytest.raises(ValueError, match=rf"feature must be {forms}; got \[5\]"):

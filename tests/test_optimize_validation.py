@@ -95,7 +95,7 @@ def test_as_objective_rejects_wrong_types():
     sphere = Sphere(3)
     assert as_objective(sphere) is sphere
     with pytest.raises(ValueError, match="feature"):
-        as_objective(sphere, feature="foot_height")
+        as_objective(sphere, feature=object())
 
 
 @pytest.mark.parametrize("cls", ALL)

@@ -19,7 +19,9 @@ def test_chosen_feature_is_the_one_every_consumer_senses():
     assert f.channel_name in atlas.CHANNEL_NAMES
     from hexlib.optimize import RobotSwarmObjective
 
-    assert RobotSwarmObjective([hexlib.nominal_robot()], feature="foot_height").feature == f
+    assert RobotSwarmObjective([hexlib.nominal_robot()], feature=f).feature == f
+    with pytest.raises(ValueError, match="FootPhaseFeature"):  # no string alias: the feature is named by its type
+        RobotSwarmObjective([hexlib.nominal_robot()], feature="foot_height")
     assert sensing.chosen_feature_provenance()["selected_by"].startswith("notebooks/02_")
 
 

@@ -19,8 +19,11 @@ class BenchCamera(SwarmObjective):
     ``noise_sd_mm_s``, drawn from the camera's own generator (so the optimiser's stream is untouched and
     a day through the command line can be compared with ``run()`` on the same camera)."""
 
-    def __init__(self, robots, noise_sd_mm_s: float, rng: np.random.Generator, feature="foot_height"):
+    def __init__(self, robots, noise_sd_mm_s: float, rng: np.random.Generator, feature=None):
+        from ..sensing import chosen_feature
+
         super().__init__(noise_mm_s=0.0)
+        feature = chosen_feature() if feature is None else feature
         check_generator(rng)
         self.noise_sd_mm_s = check_real(noise_sd_mm_s, "noise_sd_mm_s", low=0.0)
         self._sim = RobotSwarmObjective(robots, feature=feature)

@@ -25,7 +25,7 @@ gain come from the extra attraction?).
 
 Sensing feature. With a :class:`~hexlib.optimize.objective.SwarmObjective` the
 objective's own feature is used. When ``run`` receives plain ``hexlib`` robots they
-are wrapped with ``feature`` (default: ``"foot_height"`` = the project's feature,
+are wrapped with ``feature`` (default: the project's feature,
 :func:`hexlib.sensing.chosen_feature`: the average foot height of one leg relative to
 the body at one drive phase over the measured cycles). The feature is only requested
 at clustering iterations.
@@ -72,8 +72,8 @@ class ClusteredParticleSwarm(ParticleSwarm):
         Its ``method``: the cut-and-split of the clustering tree, or the literal joining of closest pairs.
     rand : {"per_dimension", "scalar"}
         As for :class:`~hexlib.optimize.pso.ParticleSwarm` (also for the group term's ``r3``).
-    feature : None, "foot_height" or callable
-        Feature used when ``run`` wraps plain robots (None means "foot_height").
+    feature : None, FootPhaseFeature or callable
+        Feature used when ``run`` wraps plain robots (None: :func:`hexlib.sensing.chosen_feature`).
         Must be None when the swarm is already a SwarmObjective (configure the
         feature on the objective instead).
     """
@@ -123,8 +123,8 @@ class ClusteredParticleSwarm(ParticleSwarm):
                 raise ValueError("give either n_clusters or distance_threshold, not both")
         self.distance_threshold = distance_threshold
         self.normalize = check_choice(normalize, "normalize", NORMALIZATIONS)
-        if feature is not None and feature != "foot_height" and not callable(feature):
-            raise ValueError(f"feature must be None, 'foot_height' or a callable; got {feature!r}")
+        if feature is not None and not callable(feature):
+            raise ValueError(f"feature must be None, a hexlib.sensing.FootPhaseFeature or a callable; got {feature!r}")
         self.feature = feature
 
     def _prepare_objective(self, swarm):
@@ -135,7 +135,9 @@ class ClusteredParticleSwarm(ParticleSwarm):
                 )
             objective = swarm
         else:
-            objective = as_objective(swarm, feature="foot_height" if self.feature is None else self.feature)
+            from ..sensing import chosen_feature
+
+            objective = as_objective(swarm, feature=chosen_feature() if self.feature is None else self.feature)
         if not objective.has_feature:
             raise ValueError(
                 f"ClusteredParticleSwarm needs a sensing feature but {type(objective).__name__} has none"

@@ -113,7 +113,7 @@ class SwarmObjective(abc.ABC):
         if need_feature and not self.has_feature:
             raise ValueError(
                 f"{type(self).__name__} has no sensing feature; configure one "
-                "(e.g. RobotSwarmObjective(robots, feature='foot_height'))"
+                "(e.g. RobotSwarmObjective(robots, feature=hexlib.sensing.chosen_feature()))"
             )
         speed, feature = self._speed(f, d, bool(need_feature))
         speed = np.asarray(speed, dtype=float)
@@ -173,15 +173,12 @@ def _check_robots(robots):
 
 
 def _resolve_feature(feature):
+    # a feature is named by its one type, hexlib.sensing.FootPhaseFeature (or any callable of the details)
     if feature is None or callable(feature):
         return feature
-    if feature == "foot_height":
-        from hexlib.sensing import chosen_feature
-
-        return chosen_feature()
     raise ValueError(
-        "feature must be None, 'foot_height' or a callable details -> (n,) / (n, k) array; "
-        f"got {feature!r}"
+        "feature must be None, a hexlib.sensing.FootPhaseFeature (e.g. hexlib.sensing.chosen_feature(), the "
+        f"project's feature) or a callable details -> (n,) / (n, k) array; got {feature!r}"
     )
 
 
@@ -191,10 +188,10 @@ class RobotSwarmObjective(SwarmObjective):
     Parameters
     ----------
     robots : sequence of hexlib.params.Robot
-    feature : None, "foot_height" or callable
+    feature : None, FootPhaseFeature or callable
         Sensing feature computed from the simulator details (``return_details=True``
-        is only requested when a feature is needed). ``"foot_height"`` is
-        the project's feature, :func:`hexlib.sensing.chosen_feature`.
+        is only requested when a feature is needed), e.g. the project's feature
+        :func:`hexlib.sensing.chosen_feature`.
     noise_mm_s : float
         Standard deviation of additive Gaussian observation noise on the speed.
     sim_kwargs : dict, optional
