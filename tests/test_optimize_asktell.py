@@ -1,31 +1,18 @@
 """Ask/tell (hexlib.optimize.session): the same loop as run(), batches, missing trials, retired robots."""
 
+import functools
+
 import numpy as np
 import pandas as pd
 import pytest
 
-from hexlib.optimize import (
-    BayesianSearch,
-    ClusteredParticleSwarm,
-    IndividualAlgorithm,
-    ParticleSwarm,
-    PopulationAlgorithm,
-    RandomSearch,
-    SimulatedAnnealing,
-    TwoFamilySwarm,
-)
+from hexlib.cells import ALGORITHMS, make_optimizer
+from hexlib.optimize import ClusteredParticleSwarm, ParticleSwarm, TwoFamilySwarm
 
-OPTIMIZERS = {
-    "pso": lambda: ParticleSwarm(),
-    "cpso": lambda: ClusteredParticleSwarm(),
-    "cpso-recluster-random": lambda: ClusteredParticleSwarm(recluster_every=3, grouping="random"),
-    "sa": lambda: SimulatedAnnealing(),
-    "sa-uniform": lambda: SimulatedAnnealing(proposal="uniform"),
-    "random": lambda: RandomSearch(),
-    "individual": lambda: IndividualAlgorithm(),
-    "population": lambda: PopulationAlgorithm(),
-    "bayes": lambda: BayesianSearch(),
-}
+# every optimiser of the registry at its defaults, and the options that change its draw order
+OPTIMIZERS = {name: functools.partial(make_optimizer, name) for name in ALGORITHMS}
+OPTIMIZERS["cpso-recluster-random"] = functools.partial(make_optimizer, "cpso", recluster_every=3, grouping="random")
+OPTIMIZERS["sa-uniform"] = functools.partial(make_optimizer, "sa", proposal="uniform")
 N, ITER = 12, 8
 
 

@@ -28,10 +28,6 @@ RESULTS = ROOT / "data" / "results"
 FIGURES = ROOT / "figures"
 
 CSS = """
-.answer { border-left: 4px solid #0969da; padding: 0.4em 1em; background: #f6f8fa; margin-bottom: 1em; }
-.answer li { margin: 0.3em 0; }
-.badge { display: inline-block; padding: 0.1em 0.55em; border-radius: 0.8em; color: #fff; font-size: 0.85em;
-         font-weight: 600; white-space: nowrap; }
 table.claims td, table.claims th { padding: 0.25em 0.5em; vertical-align: top; }
 table.claims details summary { cursor: pointer; color: #57606a; }
 """
@@ -46,25 +42,10 @@ def _title(nb_path: Path) -> str:
     return nb_path.stem
 
 
-def _badge(verdict: str, text: str | None = None) -> str:
-    from hexlib.book.claims import VERDICT_COLOURS
-
-    colour = VERDICT_COLOURS.get(verdict, "#6e7781")
-    return f'<span class="badge" style="background:{colour}">{html.escape(text or verdict)}</span>'
-
-
 def landing_page(claims: pd.DataFrame, notebooks: list[Path]) -> str:
-    from hexlib.book.claims import CLAIM_TITLES, answer_summary
+    from hexlib.book.claims import CLAIM_TITLES, answer_html, answer_summary, badge_html
 
-    s = answer_summary(claims)
-    out = ["# hexswarm: the answer first", "",
-           '<div class="answer"><ul>']
-    for line in s["lines"]:
-        head, _, rest = line.partition(":")
-        out.append(f"<li><strong>{html.escape(head)}:</strong>{html.escape(rest)}</li>")
-    out += ["</ul></div>", "",
-            "<p>Confirmatory claims by verdict: " + " ".join(_badge(v, f"{v}: {n}") for v, n in sorted(s["counts"].items()))
-            + "</p>", "",
+    out = ["# hexswarm: the answer first", "", answer_html(answer_summary(claims)), "",
             "```{figure} figures/13_fig10_bands.png",
             ":alt: PSO and CPSO swarm mean speed per iteration at 200 and 50 robots, with 95 % bands",
             ":width: 100%", "",
@@ -83,7 +64,7 @@ def landing_page(claims: pd.DataFrame, notebooks: list[Path]) -> str:
         title = CLAIM_TITLES.get(r.claim, r.claim.replace("_", " "))
         first = "" if r.claim in seen else f'<td rowspan="{span[r.claim]}">{html.escape(title)}</td>'
         seen.add(r.claim)
-        out.append(f"<tr>{first}<td>{html.escape(str(r.size))}</td><td>{_badge(str(r.verdict))}</td>"
+        out.append(f"<tr>{first}<td>{html.escape(str(r.size))}</td><td>{badge_html(str(r.verdict))}</td>"
                    f"<td>{html.escape(str(r.ours))}</td><td><details><summary>rule</summary>"
                    f"{html.escape(str(r.rule))} <em>({html.escape(str(r.where))})</em></details></td></tr>")
     out += ["</tbody></table>", "", "## The notebooks", ""]
@@ -106,7 +87,9 @@ def write_source(src: Path, notebook_dir: Path) -> list[Path]:
     for p in notebooks:
         shutil.copy2(p, src / "notebooks" / p.name)
     shutil.copy2(FIGURES / "13_fig10_bands.png", src / "figures" / "13_fig10_bands.png")
-    (src / "_static" / "verdicts.css").write_text(CSS.lstrip())
+    from hexlib.book.claims import ANSWER_CSS
+
+    (src / "_static" / "verdicts.css").write_text(ANSWER_CSS.lstrip() + CSS.lstrip())
     claims = pd.read_csv(RESULTS / "13_claims.csv")
     (src / "index.md").write_text(landing_page(claims, notebooks))
     toc = ["format: jb-book", "root: index", "chapters:"] + [f"- file: notebooks/{p.stem}" for p in notebooks]

@@ -89,16 +89,12 @@ def _answer_html(html_dir: Path) -> str:
     source as the README and the book: hexlib.book.claims.answer_summary)."""
     import pandas as pd
 
-    from hexlib.book.claims import VERDICT_COLOURS, answer_summary
+    from hexlib.book.claims import answer_html, answer_summary
 
     path = ROOT / "data" / "results" / "13_claims.csv"
     if not path.exists():
         return "<p><em>No verdicts yet: run make reproduce (notebook 13).</em></p>"
-    s = answer_summary(pd.read_csv(path))
-    items = "".join(f"<li><strong>{html.escape(t.partition(':')[0])}:</strong>{html.escape(t.partition(':')[2])}</li>"
-                    for t in s["lines"])
-    badges = " ".join(f'<span class="badge" style="background:{VERDICT_COLOURS.get(v, "#6e7781")}">'
-                      f"{html.escape(v)}: {n}</span>" for v, n in sorted(s["counts"].items()))
+    answer = answer_html(answer_summary(pd.read_csv(path)))
     fig = ROOT / "figures" / "13_fig10_bands.png"
     img = ""
     if fig.exists():
@@ -107,8 +103,8 @@ def _answer_html(html_dir: Path) -> str:
         img = ('<p><img src="figures/13_fig10_bands.png" style="max-width:100%" alt="PSO and CPSO swarm mean speed '
                'per iteration at 200 and 50 robots with 95 % bands (notebook 13)"></p>')
     book = html_dir.parent / "book" / "_build" / "html" / "index.html"
-    link = (f' The <a href="{os.path.relpath(book, html_dir)}">book</a> holds every notebook.' if book.exists() else "")
-    return (f'<div class="answer"><ul>{items}</ul></div><p>Confirmatory claims by verdict: {badges}.{link}</p>{img}')
+    link = (f'The <a href="{os.path.relpath(book, html_dir)}">book</a> holds every notebook.' if book.exists() else "")
+    return f"{answer}{'<p>' + link + '</p>' if link else ''}{img}"
 
 
 def _reproduction_html(html_dir: Path) -> str:
@@ -134,8 +130,6 @@ table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0 1.5em; }
 th, td { border: 1px solid #ccc; padding: 0.3em 0.5em; vertical-align: top; text-align: left; }
 th { background: #f2f2f2; }
 .cards { display: grid; grid-template-columns: repeat(auto-fill, minmax(21em, 1fr)); gap: 1em; }
-.answer { border-left: 4px solid #0969da; padding: 0.3em 1em; background: #f6f8fa; }
-.badge { display: inline-block; padding: 0.1em 0.55em; border-radius: 0.8em; color: #fff; font-size: 0.85em; font-weight: 600; }
 .card { border: 1px solid #ddd; border-radius: 6px; padding: 0.6em; background: #fafafa; }
 .card img { width: 100%; height: 12em; object-fit: contain; background: white; }
 .card a { text-decoration: none; color: #0645ad; font-weight: 600; }
@@ -172,6 +166,8 @@ def main(argv: list[str] | None = None) -> int:
         cards.append(f'<div class="card">{img}<div><a href="{html.escape(href)}">{html.escape(title)}</a>'
                      f'<br><small>{html.escape(stem)}{"" if page.exists() else " (not executed: committed notebook)"}'
                      f"</small></div></div>")
+    from hexlib.book.claims import ANSWER_CSS
+
     claims, findings = _results_html()
     answer = _answer_html(args.html_dir)
     repro = _reproduction_html(args.html_dir)
@@ -182,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
   <meta charset="utf-8">
   <meta name="viewport" content="width=device-width, initial-scale=1">
   <title>hexswarm: results dashboard</title>
-  <style>{CSS}</style>
+  <style>{CSS}{ANSWER_CSS}</style>
 </head>
 <body>
   <h1>hexswarm &mdash; results dashboard</h1>

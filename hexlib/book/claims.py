@@ -214,3 +214,31 @@ def answer_summary(claims: pd.DataFrame) -> dict:
     ]
     counts = conf.drop_duplicates("claim")["claim_verdict"].value_counts().to_dict()
     return {"lines": lines, "counts": counts, "gain": rows, "titles": title}
+
+
+#: the styles of :func:`answer_html` and :func:`badge_html` (the book and the dashboard include them)
+ANSWER_CSS = """
+.answer { border-left: 4px solid #0969da; padding: 0.4em 1em; background: #f6f8fa; margin-bottom: 1em; }
+.answer li { margin: 0.3em 0; }
+.badge { display: inline-block; padding: 0.1em 0.55em; border-radius: 0.8em; color: #fff; font-size: 0.85em;
+         font-weight: 600; white-space: nowrap; }
+"""
+
+
+def badge_html(verdict: str, text: str | None = None) -> str:
+    """A verdict as a coloured badge (:data:`VERDICT_COLOURS`)."""
+    import html
+
+    colour = VERDICT_COLOURS.get(verdict, "#6e7781")
+    return f'<span class="badge" style="background:{colour}">{html.escape(text or verdict)}</span>'
+
+
+def answer_html(summary: dict) -> str:
+    """The answer block of :func:`answer_summary` as HTML: its lines (heads in bold) and the verdict
+    counts as badges; one rendering for the book's landing page and the dashboard."""
+    import html
+
+    items = "".join(f"<li><strong>{html.escape(head)}:</strong>{html.escape(rest)}</li>"
+                    for head, _, rest in (line.partition(":") for line in summary["lines"]))
+    badges = " ".join(badge_html(v, f"{v}: {n}") for v, n in sorted(summary["counts"].items()))
+    return f'<div class="answer"><ul>{items}</ul></div>\n<p>Confirmatory claims by verdict: {badges}</p>'

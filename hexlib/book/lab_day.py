@@ -118,13 +118,10 @@ def deployed_vs_oracle(deploy: pd.DataFrame, robots, oracle_speed_mm_s) -> pd.Da
 
 def grid_oracle(robots, freqs_hz, duties) -> np.ndarray:
     """Each robot's best simulated speed over a (frequency x duty-cycle) grid (its oracle on the grid)."""
-    from ..model.sim import walking_speed
+    from ..landscape import best_per_robot, speed_landscape
 
-    robots = list(robots)
-    F, D = np.meshgrid(np.asarray(freqs_hz, float), np.asarray(duties, float), indexing="ij")
-    n, m = len(robots), F.size
-    v = walking_speed([r for r in robots for _ in range(m)], np.tile(F.ravel(), n), np.tile(D.ravel(), n))
-    return v.reshape(n, m).max(axis=1)
+    grid = speed_landscape(list(robots), freqs_hz, duties, details=())
+    return best_per_robot(grid)["speed_mm_s"].to_numpy()
 
 
 def day_curve(result) -> pd.DataFrame:

@@ -135,38 +135,34 @@ class BaseSwarmOptimizer:
             run is predicted, from the iterations done so far, to take more than
             ``AUTO_PROGRESS_SECONDS`` (5 s); ``False`` never shows one.
         """
-        if n_iterations is None:
-            n_iterations = self._default_n_iterations()
-        n_iterations = check_int(n_iterations, "n_iterations", low=1)
-        check_generator(rng)
         progress = check_progress(progress)
         objective = self._prepare_objective(swarm)
-        n = objective.n_robots
-        x0 = self._initial(init, n, rng)
-        bar = _Progress(progress, n_iterations, type(self).__name__)
+        # the ask/tell loop with the objective as the measurer (hexlib.optimize.session)
+        session = self.start(objective.n_robots, n_iterations, rng=rng, init=init, progress=progress)
         try:
-            # the ask/tell loop with the objective as the measurer (hexlib.optimize.session)
-            session = SwarmSession(self, n, n_iterations, rng, x0, bar=bar)
             while not session.done:
                 x = session.positions()
                 session.tell_evaluation(self._evaluate(objective, x, rng, need_feature=session.needs_feature))
         finally:
-            bar.close()
+            session.close_progress()
         return session.result()
 
-    def start(self, n_robots, n_iterations=None, *, rng, init=None, robot_ids=None) -> SwarmSession:
+    def start(self, n_robots, n_iterations=None, *, rng, init=None, robot_ids=None, progress=False) -> SwarmSession:
         """Open an ask/tell run over ``n_robots`` robots measured from outside (a real swarm).
 
         ``rng`` is the only source of the algorithm's randomness, as in :meth:`run`; ``init`` the shared
-        start as there; ``robot_ids`` names the robots (default 0..n-1). See
-        :mod:`hexlib.optimize.session` for the asking, telling and the rule for missing measurements.
+        start and ``progress`` the bar over iterations as there; ``robot_ids`` names the robots (default
+        0..n-1). See :mod:`hexlib.optimize.session` for the asking, telling and the rule for missing
+        measurements.
         """
         if n_iterations is None:
             n_iterations = self._default_n_iterations()
         n_iterations = check_int(n_iterations, "n_iterations", low=1)
         n = check_int(n_robots, "n_robots", low=1)
         check_generator(rng)
-        return SwarmSession(self, n, n_iterations, rng, self._initial(init, n, rng), robot_ids=robot_ids)
+        x0 = self._initial(init, n, rng)
+        bar = _Progress(check_progress(progress), n_iterations, type(self).__name__)
+        return SwarmSession(self, n, n_iterations, rng, x0, robot_ids=robot_ids, bar=bar)
 
     # ----------------------------------------------------------------- hooks
     def _start(self, state, x0, rng):

@@ -212,9 +212,7 @@ class SwarmSession:
         i = self._indices([robot], allow_told=True)[0]
         if self.retired[i]:
             raise ValueError(f"robot {robot!r} is already retired")
-        self.retired[i] = True
-        if not self._told[i]:
-            self._speed[i] = np.nan
+        self.retired[i] = True  # an untold robot's speed is already NaN: missing by the rule
         if self._x is not None:
             self._maybe_complete()
 
@@ -232,6 +230,11 @@ class SwarmSession:
             best_params_=out["best_params"], best_speed_mm_s_=out["best_speed"], n_trials_=int(self.n_trials),
             n_iterations=int(self.iteration), space=self.optimizer.space, groups_=out.get("groups"),
             clustering_=out.get("clustering"), wall_time_s=time.perf_counter() - self._t0, extra=out.get("extra", {}))
+
+    def close_progress(self) -> None:
+        """Close the progress bar (``run`` does, at the end or on an error; harmless without one)."""
+        if self._bar is not None:
+            self._bar.close()
 
     # ------------------------------------------------------------------ internals
     def _check_open(self):
