@@ -30,12 +30,14 @@ import pandas as pd
 from scipy import stats
 
 from ._validation import check_generator, check_int, read_toml
+from .claimspec import ARMS, ClaimSpec, amendment2_rule, arm_label, claim_specs
 from .data import data_rule
 from .params import DATA_DIR
 from .sensing import feature_stamp
 from .statistics import paired_difference, t_interval
 
-__all__ = ["CLAIMS_FILE", "SEEDS", "SIZES", "W_GROUPS", "DIVERSITY_POOLS", "load_claims", "block_configs",
+__all__ = ["CLAIMS_FILE", "SEEDS", "SIZES", "W_GROUPS", "DIVERSITY_POOLS", "BLOCKS", "CONTROL_ARMS", "READING_ARMS",
+           "GROUPING_READINGS", "load_claims", "specs", "block_configs", "comparison_pairs", "reading_group_sizes",
            "run_block", "fresh_simulator_cell", "simulator_digest", "load_simulator_table", "sa_acceptance",
            "group_sizes", "settling_iteration", "holm", "best_group_weight", "judge", "StaleClaimsError", "differences",
            "curves", "size_summary", "final_summary", "sa_pso_ratios", "amendment2_verdict"]
@@ -69,19 +71,27 @@ def load_claims(path: Path | str = CLAIMS_FILE) -> dict:
 
 
 # ---------------------------------------------------------------------------------------- the blocks
-def _cpso(n, label, **kw):
-    return dict(algorithm="cpso", n_robots=n, label=label, **kw)
+#: the study blocks, in the order their claims appear in the verdict table
+BLOCKS = ("fig10", "controls", "readings", "w_group", "sa_pso", "size", "indiv", "baselines", "diversity")
+CONTROL_ARMS = ("cpso[random]", "cpso[one group]", "cpso[speed]", "cpso[hidden]")
+READING_ARMS = ("cpso[split, no packing]", "cpso[join]", "cpso[zscore]", "cpso[rank]", "cpso[scalar rand]")
+
+
+def _config(arm: str, n: int, label: str, **kw) -> dict:
+    a = ARMS[arm]
+    return dict(algorithm=a.algorithm, n_robots=n, label=label, **a.config, **kw)
 
 
 def block_configs(block: str, *, pool: str = "d1.0", sizes=FIG10_SIZES, w_group: float = 0.8, tag: str = "",
                   n_iter: int = 50, n_robots: int = 50) -> list[dict]:
     """Study configurations of one block (dicts for :func:`hexlib.studies.study_config`).
 
-    Blocks: ``fig10`` (PSO, CPSO), ``controls`` (random groups, one group, speed only, hidden parameters;
-    CPSO with the paper feature and PSO are in ``fig10``), ``readings`` (clustering variants), ``sa_pso``,
-    ``indiv``, ``w_group``, ``size``, ``baselines``, ``diversity``. ``tag`` is appended to every label
-    (e.g. the group weight of a controls block); ``w_group`` sets CPSO's group weight; ``n_robots`` is
-    the swarm size of the single-size blocks (sa_pso, indiv, w_group, baselines, diversity).
+    Blocks (:data:`BLOCKS`): ``fig10`` (PSO, CPSO), ``controls`` (random groups, one group, speed only,
+    hidden parameters; CPSO with the paper feature and PSO are in ``fig10``), ``readings`` (clustering
+    variants), ``sa_pso``, ``indiv``, ``w_group``, ``size``, ``baselines``, ``diversity``. ``tag`` is
+    appended to every label (e.g. the group weight of a controls block); ``w_group`` sets CPSO's group
+    weight; ``n_robots`` is the swarm size of the single-size blocks (sa_pso, indiv, w_group, baselines,
+    diversity). Labels come from :func:`hexlib.claimspec.arm_label`.
     """
     m = check_int(n_robots, "n_robots", low=2)
     sizes = tuple(check_int(n, "sizes", low=1) for n in sizes)
@@ -89,47 +99,67 @@ def block_configs(block: str, *, pool: str = "d1.0", sizes=FIG10_SIZES, w_group:
     out = []
     if block == "fig10":
         for n in sizes:
-            out += [dict(algorithm="pso", n_robots=n, label=f"pso@{n}{tag}"),
-                    _cpso(n, f"cpso@{n}{tag}", w_group=w_group)]
+            out += [_config("pso", n, arm_label("pso", n, tag)), _config("cpso", n, arm_label("cpso", n, tag), w_group=w_group)]
     elif block == "controls":
         for n in sizes:
-            out += [_cpso(n, f"cpso[random]@{n}{tag}", grouping="random", w_group=w_group),
-                    _cpso(n, f"cpso[one group]@{n}{tag}", grouping="swarm", w_group=w_group),
-                    _cpso(n, f"cpso[speed]@{n}{tag}", sensing="speed", w_group=w_group),
-                    _cpso(n, f"cpso[hidden]@{n}{tag}", sensing="hidden", w_group=w_group)]
+            out += [_config(a, n, arm_label(a, n, tag), w_group=w_group) for a in CONTROL_ARMS]
             if w_group != 0.8:  # at Table I the paper-feature CPSO is the fig10 row
-                out.append(_cpso(n, f"cpso@{n}{tag}", w_group=w_group))
+                out.append(_config("cpso", n, arm_label("cpso", n, tag), w_group=w_group))
     elif block == "readings":
         for n in sizes:
-            out += [_cpso(n, f"cpso[split, no packing]@{n}{tag}", pack=False),
-                    _cpso(n, f"cpso[join]@{n}{tag}", cluster_method="join"),
-                    _cpso(n, f"cpso[zscore]@{n}{tag}", normalize="zscore"),
-                    _cpso(n, f"cpso[rank]@{n}{tag}", normalize="rank"),
-                    _cpso(n, f"cpso[scalar rand]@{n}{tag}", rand="scalar")]
+            out += [_config(a, n, arm_label(a, n, tag)) for a in READING_ARMS]
     elif block == "sa_pso":
-        out = [dict(algorithm="pso", n_robots=m, n_iter=20, label=f"pso{tag}"),
-               dict(algorithm="pso", n_robots=m, n_iter=20, rand="scalar", label=f"pso[scalar rand]{tag}"),
-               dict(algorithm="sa", n_robots=m, n_iter=100, label=f"sa{tag}"),
-               dict(algorithm="sa", n_robots=m, n_iter=100, proposal="uniform", label=f"sa[uniform]{tag}")]
+        out = [_config("pso", m, arm_label("pso", tag=tag), n_iter=20),
+               _config("pso[scalar rand]", m, arm_label("pso[scalar rand]", tag=tag), n_iter=20),
+               _config("sa", m, arm_label("sa", tag=tag), n_iter=100),
+               _config("sa[uniform]", m, arm_label("sa[uniform]", tag=tag), n_iter=100)]
     elif block == "indiv":
-        out = [dict(algorithm="individual", n_robots=m, n_iter=20, label=f"individual{tag}"),
-               dict(algorithm="population", n_robots=m, n_iter=20, label=f"population{tag}")]
+        out = [_config(a, m, arm_label(a, tag=tag), n_iter=20) for a in ("individual", "population")]
     elif block == "w_group":
-        out = [_cpso(m, f"cpso@w={w:g}{tag}", w_group=w) for w in W_GROUPS]
+        out = [_config("cpso", m, arm_label("cpso", f"w={w:g}", tag), w_group=w) for w in W_GROUPS]
     elif block == "size":
         for n in sizes:
-            out += [dict(algorithm="pso", n_robots=n, label=f"pso@{n}{tag}"), _cpso(n, f"cpso@{n}{tag}")]
+            out += [_config("pso", n, arm_label("pso", n, tag)), _config("cpso", n, arm_label("cpso", n, tag))]
     elif block == "baselines":
-        out = [dict(algorithm=a, n_robots=m, label=f"{a}{tag}") for a in ("random", "sa", "bayes", "pso", "cpso")]
+        out = [_config(a, m, arm_label(a, tag=tag)) for a in ("random", "sa", "bayes", "pso", "cpso")]
     elif block == "diversity":
-        out = [dict(algorithm="pso", n_robots=m, pool=p, label=f"pso@d{d:g}{tag}") for d, p in DIVERSITY_POOLS.items()]
+        out = [_config("pso", m, arm_label("pso", f"d{d:g}", tag), pool=p) for d, p in DIVERSITY_POOLS.items()]
     else:
-        raise ValueError(f"block={block!r}: valid blocks are fig10, controls, readings, sa_pso, indiv, w_group, "
-                         "size, baselines, diversity")
+        raise ValueError(f"block={block!r}: valid blocks are {', '.join(BLOCKS)}")
     for c in out:
         c.setdefault("pool", pool)
         c.setdefault("n_iter", it)
     return out
+
+
+def comparison_pairs(block: str, sizes=FIG10_SIZES, tag: str = "") -> list[tuple[str, str]]:
+    """The (a, b) label pairs notebook 13 reports for a block (b - a, or PSO / SA for ``sa_pso``).
+
+    ``fig10``: CPSO against PSO per size; ``controls``: every CPSO variant (``tag`` appended) against
+    PSO and against random groups; ``readings``: CPSO and each reading against PSO; ``simulator``: the
+    simulator swarms' CPSO against PSO; ``baselines``: every algorithm against the Bayesian baseline;
+    ``sa_pso``: PSO and its scalar-rand reading over SA and SA[uniform].
+    """
+    if block == "fig10":
+        return [(arm_label("pso", n), arm_label("cpso", n)) for n in sizes]
+    if block == "controls":
+        out = []
+        for n in sizes:
+            variants = [arm_label(a, n, tag) for a in ("cpso",) + CONTROL_ARMS]
+            out += [(arm_label("pso", n), v) for v in variants]
+            out += [(arm_label("cpso[random]", n, tag), v) for v in variants if v != arm_label("cpso[random]", n, tag)]
+        return out
+    if block == "readings":
+        return [(arm_label("pso", n), arm_label(a, n)) for n in sizes for a in ("cpso",) + READING_ARMS]
+    if block == "simulator":
+        pso, cpso = (c["label"] for c in simulator_configs())
+        return [(pso, cpso)]
+    if block == "baselines":
+        return [(arm_label("bayes"), arm_label(a)) for a in ("random", "sa", "pso", "cpso")]
+    if block == "sa_pso":
+        return [(arm_label("pso"), arm_label("sa")), (arm_label("pso"), arm_label("sa[uniform]")),
+                (arm_label("pso[scalar rand]"), arm_label("sa"))]
+    raise ValueError(f"block={block!r}: valid blocks are fig10, controls, readings, simulator, baselines, sa_pso")
 
 
 def run_block(block: str, seeds, *, n_jobs: int = 1, cache_dir=None, progress="auto", **kw) -> pd.DataFrame:
@@ -175,6 +205,17 @@ def group_sizes(config: dict, seeds) -> pd.DataFrame:
     return pd.concat(rows, ignore_index=True)
 
 
+#: the clustering readings whose group sizes notebook 13 shows, by the name its table gives them
+GROUPING_READINGS = {"tree split + packing (default)": "cpso", "tree split, no packing": "cpso[split, no packing]",
+                     "join closest pair (literal)": "cpso[join]", "z-score": "cpso[zscore]", "rank": "cpso[rank]"}
+
+
+def reading_group_sizes(seeds, *, pool: str = "d1.0", n_robots: int = 200) -> pd.DataFrame:
+    """:func:`group_sizes` of every clustering reading of :data:`GROUPING_READINGS` (label: its name)."""
+    return pd.concat([group_sizes(_config(arm, n_robots, name, pool=pool), seeds) for name, arm in GROUPING_READINGS.items()],
+                     ignore_index=True)
+
+
 # --------------------------------------------------------------------------- simulator in the loop
 def fresh_simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     """PSO or CPSO (Table I) on ``n_robots`` *fresh* robots of the current model, simulator in the loop.
@@ -208,7 +249,7 @@ def fresh_simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame
 
 
 def simulator_configs(n_robots: int = 200, n_iter: int = 50) -> list[dict]:
-    return [dict(algorithm=a, n_robots=n_robots, n_iter=n_iter, label=f"{a}@{n_robots} simulator")
+    return [dict(algorithm=a, n_robots=n_robots, n_iter=n_iter, label=arm_label(a, n_robots, " simulator"))
             for a in ("pso", "cpso")]
 
 
@@ -327,13 +368,14 @@ def _curve(table, label, metric="mean_speed_mm_s"):
 
 
 def best_group_weight(table: pd.DataFrame) -> float:
-    """The group weight of the ``w_group`` block with the highest mean final swarm-mean speed."""
+    """The group weight of the ``w_group`` block (CPSO rows, column ``w_group``) with the highest mean
+    final swarm-mean speed."""
     last = table["iteration"].max()
-    sel = table[(table["iteration"] == last) & table["label"].str.startswith("cpso@w=")]
-    if sel.empty:
-        raise ValueError("the table holds no w_group block (labels 'cpso@w=...')")
-    means = sel.groupby("label")["mean_speed_mm_s"].mean()
-    return float(means.idxmax().split("=")[1])
+    sel = table[(table["iteration"] == last) & (table["algorithm"] == "cpso")] if "algorithm" in table else table[:0]
+    if sel.empty or "w_group" not in sel or sel["w_group"].nunique() < 2:
+        raise ValueError("the table holds no w_group block (CPSO rows at two or more group weights, column 'w_group')")
+    means = sel.groupby("w_group")["mean_speed_mm_s"].mean()
+    return float(means.idxmax())
 
 
 def differences(table: pd.DataFrame, pairs, iteration: int | None = None, metric: str = "mean_speed_mm_s"
@@ -373,18 +415,17 @@ def curves(table: pd.DataFrame, metric: str = "mean_speed_mm_s") -> pd.DataFrame
 
 
 def size_summary(table: pd.DataFrame, algorithms=("pso", "cpso")) -> pd.DataFrame:
-    """Per swarm size and algorithm: settling iteration of each swarm's own curve (median, mean, 95 % CI)
-    and the final swarm-mean speed (mean, 95 % CI)."""
+    """Per swarm size and algorithm (columns ``algorithm``, ``n_robots``): settling iteration of each
+    swarm's own curve (median, mean, 95 % CI) and the final swarm-mean speed (mean, 95 % CI)."""
     rows = []
     for alg in algorithms:
-        for label in [lab for lab in table["label"].unique() if lab.startswith(f"{alg}@")]:
-            n = int(label.split("@")[1])
-            cur = _curve(table, label)
+        for n in table.loc[table["algorithm"] == alg, "n_robots"].unique():
+            cur = _curve(table, arm_label(alg, int(n)))
             settle = np.array([settling_iteration(cur[s].to_numpy()) for s in cur.columns], float)
             final = cur.iloc[-1].to_numpy()
             sm, slo, shi = _t(settle)
             fm, flo, fhi = _t(final)
-            rows.append(dict(algorithm=alg, n_robots=n, seeds=cur.shape[1], settling_median=float(np.median(settle)),
+            rows.append(dict(algorithm=alg, n_robots=int(n), seeds=cur.shape[1], settling_median=float(np.median(settle)),
                              settling_mean=sm, settling_lo=slo, settling_hi=shi, final_mm_s=fm, final_lo=flo,
                              final_hi=fhi))
     return pd.DataFrame(rows).sort_values(["algorithm", "n_robots"]).reset_index(drop=True)
@@ -404,124 +445,161 @@ def final_summary(table: pd.DataFrame, metrics=("mean_speed_mm_s", "mean_deploye
 
 
 # ------------------------------------------------------------------------------------------- verdicts
+def specs(claims: dict | None = None) -> dict[str, ClaimSpec]:
+    """The typed claims (:func:`hexlib.claimspec.claim_specs`) of the claims file."""
+    return claim_specs(claims or load_claims())
+
+
 def judge(tables: dict, *, rng: np.random.Generator, claims: dict | None = None, sizes=None) -> pd.DataFrame:
     """One row per claim (and per size where a claim is judged at two), by the frozen rules.
 
     ``tables``: ``fig10``, ``controls``, ``sa_pso``, ``sa_accept`` (per robot, :func:`sa_acceptance`),
     ``indiv``, ``size``, ``diversity`` (study tables); ``simulator`` (optional, :func:`load_simulator_table`);
     ``overlap``: {block: mean overlap} (optional). ``rng`` drives the bootstrap intervals. A claim whose
-    table is absent gets no row (a sensitivity run may hold a subset); ``sizes``: the Fig. 10 swarm sizes
-    present (default :data:`FIG10_SIZES`).
+    tables are absent gets no row (a sensitivity run may hold a subset); ``sizes``: the Fig. 10 swarm sizes
+    present (default :data:`FIG10_SIZES`). Claims are judged block by block (:data:`BLOCKS`), in the
+    file's order within a block; every verdict comes from the claim's :class:`hexlib.claimspec.Rule`.
     """
     check_generator(rng)
-    claims = (claims or load_claims())["claims"]
+    all_specs = specs(claims)
     overlap = tables.get("overlap", {})
-    rows = []
-
-    def add(claim, size, ours, estimate, lo, hi, p_raw, decide, data_key, note=""):
-        c = claims[claim]
-        rows.append(dict(claim=claim, size=size, where=c["where"], paper=c["paper"], role=c["role"],
-                         rule=c["rule"], ours=ours, estimate=estimate, ci_lo=lo, ci_hi=hi, p_raw=p_raw,
-                         decide=decide, overlap=overlap.get(data_key, np.nan), note=note))
-
     sizes = tuple(FIG10_SIZES if sizes is None else sizes)
-    fig, ctl, sim = tables.get("fig10"), tables.get("controls"), tables.get("simulator")
-    if fig is not None:
-        _judge_fig10(add, fig, ctl, sim, sizes, rng)
-    if "sa_pso" in tables and "sa_accept" in tables:
-        _judge_sa_pso(add, tables["sa_pso"], tables["sa_accept"], rng)
-    if "size" in tables:
-        _judge_size(add, tables["size"])
-    if "indiv" in tables:
-        _judge_indiv(add, tables["indiv"])
-    if "diversity" in tables:
-        _judge_diversity(add, tables["diversity"])
+    rows, closes = [], []
+
+    for spec in sorted(all_specs.values(), key=lambda sp: BLOCKS.index(sp.table)):
+        fn, needs = _JUDGES[spec.name]
+        if any(tables.get(t) is None for t in needs):
+            continue
+
+        def add(size, ours, estimate, lo, hi, p_raw, data_key, *, judged=True, close=None, note="", spec=spec):
+            rule = spec.rule
+            rows.append(dict(claim=spec.name, size=size, where=spec.where, paper=spec.paper, role=spec.role,
+                             rule=spec.rule_text, ours=ours, estimate=estimate, ci_lo=lo, ci_hi=hi, p_raw=p_raw,
+                             decide=rule.decide_code(close) if judged and not rule.reports else "report",
+                             overlap=overlap.get(data_key, np.nan), note=note))
+            closes.append(close)
+
+        fn(spec, tables, add, sizes, rng)
 
     out = pd.DataFrame(rows)
     confirm = out["role"].eq("confirmatory") & out["p_raw"].notna()
     out["p_holm"] = np.nan
     out.loc[confirm, "p_holm"] = holm(out.loc[confirm, "p_raw"].to_numpy())
-    out["verdict"] = [_verdict(r) for r in out.itertuples()]
-    # a claim judged on several tests is reproduced only if every one of its confirmatory rows is
-    helps = out["claim"] == "cpso_sensing_helps"
+    out["verdict"] = [
+        "reported" if r.role != "confirmatory" or r.decide == "report" else
+        all_specs[r.claim].rule.verdict(r.estimate, r.ci_lo, r.ci_hi, r.p_holm, close=c)
+        for r, c in zip(out.itertuples(), closes)]
+    # a claim judged on several tests is reproduced only if every one of its judged rows is
     out["claim_verdict"] = out["verdict"]
-    if helps.any():
-        all_ok = bool((out.loc[helps, "verdict"] == "reproduced").all())
-        out.loc[helps, "claim_verdict"] = "reproduced" if all_ok else "not reproduced"
+    for spec in all_specs.values():
+        rows_of = (out["claim"] == spec.name) & (out["decide"] != "report")
+        if spec.all_rows and rows_of.any():
+            all_ok = bool((out.loc[rows_of, "verdict"] == "reproduced").all())
+            out.loc[out["claim"] == spec.name, "claim_verdict"] = "reproduced" if all_ok else "not reproduced"
     return out
 
 
-def _judge_fig10(add, fig, ctl, sim, sizes, rng):
-    both = fig if ctl is None else pd.concat([fig, ctl], ignore_index=True)
+def _judge_pso_level(spec, tables, add, sizes, rng):
+    fig, sim = tables["fig10"], tables.get("simulator")
+    (arm,) = spec.arms
     for n in sizes:
-        m, lo, hi = _t(_at(fig, f"pso@{n}", 10))
-        add("pso_level_200", n, f"{m:.2f} [{lo:.2f}, {hi:.2f}] mm/s (tabulated)", m, lo, hi, np.nan, "report",
-            f"fig10@{n}")
+        m, lo, hi = _t(_at(fig, arm_label(arm, n), 10))
+        add(n, f"{m:.2f} [{lo:.2f}, {hi:.2f}] mm/s (tabulated)", m, lo, hi, np.nan, f"fig10@{n}")
     if sim is not None:
-        m, lo, hi = _t(_at(sim, "pso@200 simulator", 10))
-        add("pso_level_200", "200 simulator", f"{m:.2f} [{lo:.2f}, {hi:.2f}] mm/s (simulator, fresh robots)", m, lo,
-            hi, np.nan, "report", "simulator")
+        m, lo, hi = _t(_at(sim, arm_label(arm, 200, " simulator"), 10))
+        add("200 simulator", f"{m:.2f} [{lo:.2f}, {hi:.2f}] mm/s (simulator, fresh robots)", m, lo, hi, np.nan,
+            "simulator")
 
+
+def _judge_cpso_gain(spec, tables, add, sizes, rng):
+    fig, sim = tables["fig10"], tables.get("simulator")
     last = int(fig["iteration"].max())
     for n in sizes:
-        r = _paired(fig, f"pso@{n}", f"cpso@{n}", last)
-        add("cpso_gain_fig10", n, f"CPSO - PSO {r['estimate']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}] mm/s "
+        (a, b), = spec.pairs(n)
+        r = _paired(fig, a, b, last)
+        add(n, f"CPSO - PSO {r['estimate']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}] mm/s "
             f"({r['mean_b']:.2f} vs {r['mean_a']:.2f}; {100 * r['estimate'] / r['mean_a']:+.1f} %)",
-            r["estimate"], r["ci_lo"], r["ci_hi"], r["p_raw"], "test>0", f"fig10@{n}")
+            r["estimate"], r["ci_lo"], r["ci_hi"], r["p_raw"], f"fig10@{n}")
     if sim is not None:
-        r = _paired(sim, "pso@200 simulator", "cpso@200 simulator", int(sim["iteration"].max()))
-        add("cpso_gain_fig10", "200 simulator", f"CPSO - PSO {r['estimate']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]"
+        (a, b), = spec.pairs(200, " simulator")
+        r = _paired(sim, a, b, int(sim["iteration"].max()))
+        add("200 simulator", f"CPSO - PSO {r['estimate']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]"
             f" mm/s on {r['n']} simulator swarms (exploratory check)", r["estimate"], r["ci_lo"], r["ci_hi"], np.nan,
-            "report", "simulator")
+            "simulator", judged=False)
 
-    for n in sizes if ctl is not None else ():
-        for ctrl in ("random", "one group"):
-            r = _paired(both, f"cpso[{ctrl}]@{n}", f"cpso@{n}", last)
-            add("cpso_sensing_helps", f"{n} vs {ctrl}", f"CPSO - CPSO[{ctrl}] {r['estimate']:+.3f} "
+
+def _judge_sensing_helps(spec, tables, add, sizes, rng):
+    both = pd.concat([tables["fig10"], tables["controls"]], ignore_index=True)
+    last = int(tables["fig10"]["iteration"].max())
+    for n in sizes:
+        for ctrl, cpso in spec.compares:
+            r = _paired(both, arm_label(ctrl, n), arm_label(cpso, n), last)
+            add(f"{n} vs {ARMS[ctrl].variant}", f"{ARMS[cpso].display} - {ARMS[ctrl].display} {r['estimate']:+.3f} "
                 f"[{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}] mm/s", r["estimate"], r["ci_lo"], r["ci_hi"], r["p_raw"],
-                "test>0", f"fig10@{n}")
+                f"fig10@{n}")
+
+
+def _judge_flat_by_10(spec, tables, add, sizes, rng):
+    fig = tables["fig10"]
+    last = int(fig["iteration"].max())
     flat = {}
     for n in sizes:
-        for alg in ("pso", "cpso"):
-            cur = _curve(fig, f"{alg}@{n}").to_numpy().T
+        for arm in spec.arms:
+            cur = _curve(fig, arm_label(arm, n)).to_numpy().T
             s = settling_iteration(cur.mean(axis=0), last)
             b = _bootstrap(cur.shape[0], lambda i, cur=cur: settling_iteration(cur[i].mean(axis=0), last), rng)
-            flat[(n, alg)] = (s, b)
-    for n in sizes:
-        (sp_, bp), (sc, bc) = flat[(n, "pso")], flat[(n, "cpso")]
-        add("flat_by_10", n, f"PSO {sp_} [{bp[0]:.0f}, {bp[1]:.0f}], CPSO {sc} [{bc[0]:.0f}, {bc[1]:.0f}]",
-            max(sp_, sc), np.nan, np.nan, np.nan, "max<=15" if n == sizes[0] else "report", f"fig10@{n}")
+            flat[(n, arm)] = (s, b)
+    pso, cpso = spec.arms
+    for n in sizes:  # judged on the caption's swarms (the first size), the others reported
+        (sp_, bp), (sc, bc) = flat[(n, pso)], flat[(n, cpso)]
+        add(n, f"PSO {sp_} [{bp[0]:.0f}, {bp[1]:.0f}], CPSO {sc} [{bc[0]:.0f}, {bc[1]:.0f}]", max(sp_, sc), np.nan,
+            np.nan, np.nan, f"fig10@{n}", judged=n == sizes[0])
 
-    frac = fig[(fig["label"] == f"pso@{sizes[0]}") & (fig["iteration"] == 0)]
+
+def _judge_speed_classes(spec, tables, add, sizes, rng):
+    fig = tables["fig10"]
+    (arm,) = spec.arms
+    frac = fig[(fig["label"] == arm_label(arm, sizes[0])) & (fig["iteration"] == 0)]
     slow, fast = float(frac["frac_slow"].mean()), float(frac["frac_fast"].mean())
-    add("speed_classes", sizes[0], f"slow (< 2 mm/s) {slow:.2f}, fast (> 5 mm/s) {fast:.2f}", min(slow, fast), np.nan,
-        np.nan, np.nan, "min>=0.05", f"fig10@{sizes[0]}")
+    add(sizes[0], f"slow (< 2 mm/s) {slow:.2f}, fast (> 5 mm/s) {fast:.2f}", min(slow, fast), np.nan, np.nan, np.nan,
+        f"fig10@{sizes[0]}")
 
 
-def _judge_sa_pso(add, sp, acc, rng):
-    ratio = (_at(sp, "pso", 19) / _at(sp, "sa", 99, "mean_current_speed_mm_s")).dropna()
+def _judge_pso_vs_sa(spec, tables, add, sizes, rng):
+    sp = tables["sa_pso"]
+    (sa, pso), = spec.pairs()
+    ratio = (_at(sp, pso, 19) / _at(sp, sa, 99, "mean_current_speed_mm_s")).dropna()
     m, lo, hi = _t(ratio)
     p = float(stats.ttest_1samp(ratio, 1.0, alternative="less").pvalue)
-    add("pso_vs_sa", 50, f"PSO / SA {m:.2f} [{lo:.2f}, {hi:.2f}]", m, lo, hi, p, "ratio", "sa_pso")
+    add(50, f"PSO / SA {m:.2f} [{lo:.2f}, {hi:.2f}]", m, lo, hi, p, "sa_pso")
 
-    acc = acc[acc["label"] == "sa"]
+
+def _judge_sa_acceptance(spec, tables, add, sizes, rng):
+    (arm,) = spec.labels()
+    acc = tables["sa_accept"]
+    acc = acc[acc["label"] == arm]
     counts = acc["n_accepted"].to_numpy()
     med = float(np.median(counts))
     lo, hi = _bootstrap(counts.size, lambda i: np.median(counts[i]), rng)
-    add("sa_acceptance", 50, f"median {med:g} of {int(acc['n_proposals'].iloc[0])} (range {acc['n_accepted'].min()}-"
-        f"{acc['n_accepted'].max()}, {len(acc)} robots)", med, lo, hi, np.nan, "interval[10,30]", "sa_pso")
+    add(50, f"median {med:g} of {int(acc['n_proposals'].iloc[0])} (range {acc['n_accepted'].min()}-"
+        f"{acc['n_accepted'].max()}, {len(acc)} robots)", med, lo, hi, np.nan, "sa_pso")
 
-    pso_curves = _curve(sp, "pso").to_numpy().T  # seeds x iterations
+
+def _judge_pso_settling(spec, tables, add, sizes, rng):
+    (arm,) = spec.labels()
+    pso_curves = _curve(tables["sa_pso"], arm).to_numpy().T  # seeds x iterations
     st = settling_iteration(pso_curves.mean(axis=0), 19)
     lo, hi = _bootstrap(pso_curves.shape[0], lambda i: settling_iteration(pso_curves[i].mean(axis=0), 19), rng)
-    add("pso_settling_50", 50, f"iteration {st} [{lo:.0f}, {hi:.0f}]", st, lo, hi, np.nan, "interval[3,9]", "sa_pso")
+    add(50, f"iteration {st} [{lo:.0f}, {hi:.0f}]", st, lo, hi, np.nan, "sa_pso")
 
 
-def _judge_size(add, size):
-    present = sorted({int(lab.split("@")[1]) for lab in size["label"].unique() if lab.startswith("pso@")})
+def _judge_size(spec, tables, add, sizes, rng):
+    size = tables["size"]
+    (arm,) = spec.arms
+    present = sorted(int(n) for n in size.loc[size["algorithm"] == ARMS[arm].algorithm, "n_robots"].unique())
     srows = []
     for n in present:
-        cur = _curve(size, f"pso@{n}")
+        cur = _curve(size, arm_label(arm, n))
         for seed in cur.columns:
             srows.append((n, seed, settling_iteration(cur[seed].to_numpy()), cur[seed].iloc[-1]))
     sdf = pd.DataFrame(srows, columns=["n", "seed", "settling", "final"])
@@ -530,69 +608,60 @@ def _judge_size(add, size):
     small, large = (50, 200) if {50, 200} <= set(present) else tuple(present[-2:])
     f_s, f_l = sdf[sdf.n == small]["final"].mean(), sdf[sdf.n == large]["final"].mean()
     med_settle = sdf.groupby("n")["settling"].median()
-    add("more_robots_fewer_iterations", f"{present[0]}-{present[-1]}",
+    add(f"{present[0]}-{present[-1]}",
         f"Spearman(n, settling) {rho:+.2f} (p {p_rho:.2g}); median settling " +
         ", ".join(f"{n}: {med_settle[n]:g}" for n in present) + f"; final {small} vs {large}: {f_s:.2f} vs {f_l:.2f} "
-        f"mm/s ({100 * (f_s - f_l) / f_l:+.1f} %)", float(rho), np.nan, np.nan, float(p_rho),
-        f"spearman<0&final_close:{abs(f_s - f_l) / abs(f_l):.4f}", f"size@{large}")
+        f"mm/s ({100 * (f_s - f_l) / f_l:+.1f} %)", float(rho), np.nan, np.nan, float(p_rho), f"size@{large}",
+        close=float(abs(f_s - f_l) / abs(f_l)))
 
 
-def _judge_indiv(add, ind):
+def _judge_individual(spec, tables, add, sizes, rng):
+    ind = tables["indiv"]
+    (arm,) = spec.labels()
     li = int(ind["iteration"].max())
-    ratio = (_at(ind, "individual", li, "mean_true_speed_mm_s") / _at(ind, "individual", li, "mean_deployed_mm_s"))
+    ratio = (_at(ind, arm, li, "mean_true_speed_mm_s") / _at(ind, arm, li, "mean_deployed_mm_s"))
     m, lo, hi = _t(ratio)
-    add("individual_unstable", 50, f"final / best seen {m:.2f} [{lo:.2f}, {hi:.2f}]", m, lo, hi, np.nan, "max<=0.70",
-        "indiv")
-    rel = (_at(ind, "population", li, "mean_true_speed_mm_s") / _at(ind, "population", 0, "mean_true_speed_mm_s") - 1)
+    add(50, f"final / best seen {m:.2f} [{lo:.2f}, {hi:.2f}]", m, lo, hi, np.nan, "indiv")
+
+
+def _judge_population(spec, tables, add, sizes, rng):
+    ind = tables["indiv"]
+    (arm,) = spec.labels()
+    li = int(ind["iteration"].max())
+    rel = (_at(ind, arm, li, "mean_true_speed_mm_s") / _at(ind, arm, 0, "mean_true_speed_mm_s") - 1)
     m, lo, hi = _t(rel)
     p = float(stats.ttest_1samp(rel, 0.0, alternative="greater").pvalue)
-    add("population_slight_gain", 50, f"relative change {100 * m:+.0f} % [{100 * lo:+.0f}, {100 * hi:+.0f}]", m, lo, hi,
-        p, "interval(0,0.5]&test>0", "indiv")
+    add(50, f"relative change {100 * m:+.0f} % [{100 * lo:+.0f}, {100 * hi:+.0f}]", m, lo, hi, p, "indiv")
 
 
-def _judge_diversity(add, div):
+def _judge_diversity(spec, tables, add, sizes, rng):
+    div = tables["diversity"]
+    (arm,) = spec.arms
     ld = int(div["iteration"].max())
-    drows = [(d, v) for d in DIVERSITY_POOLS for v in _at(div, f"pso@d{d:g}", ld, "frac_oracle").to_numpy()]
+    drows = [(d, v) for d in DIVERSITY_POOLS for v in _at(div, arm_label(arm, f"d{d:g}"), ld, "frac_oracle").to_numpy()]
     dd = pd.DataFrame(drows, columns=["diversity", "score"])
     rho, p_rho = stats.spearmanr(dd["diversity"], dd["score"], alternative="less")
     means = dd.groupby("diversity")["score"].mean()
-    add("diversity_hurts_pso", "50", f"Spearman(diversity, deployed / oracle) {rho:+.2f}; means " +
+    add("50", f"Spearman(diversity, deployed / oracle) {rho:+.2f}; means " +
         ", ".join(f"d{d:g}: {means[d]:.2f}" for d in DIVERSITY_POOLS), float(rho), np.nan, np.nan, float(p_rho),
-        "spearman<0", "diversity")
+        "diversity")
 
 
-def _verdict(r) -> str:
-    alpha = 0.05
-    d = r.decide
-    if r.role != "confirmatory" or d == "report":
-        return "reported"
-    if d == "test>0":
-        if r.p_holm < alpha:
-            return "reproduced"
-        return "contradicted" if r.ci_hi < 0 else "not shown"
-    if d == "ratio":
-        return "reproduced" if (0.65 <= r.estimate <= 1.0 and r.p_holm < alpha) else (
-            "contradicted" if r.ci_lo > 1.0 else "not reproduced")
-    if d == "interval[10,30]":
-        return "reproduced" if 10 <= r.estimate <= 30 else "not reproduced"
-    if d == "interval[3,9]":
-        return "reproduced" if 3 <= r.estimate <= 9 else "not reproduced"
-    if d == "max<=15":
-        return "reproduced" if r.estimate <= 15 else "not reproduced"
-    if d.startswith("spearman<0&final_close:"):
-        close = float(d.split(":")[1]) < 0.10
-        return "reproduced" if (r.p_holm < alpha and close) else "not reproduced"
-    if d == "spearman<0":
-        return "reproduced" if r.p_holm < alpha else ("contradicted" if r.estimate > 0 else "not shown")
-    if d == "min>=0.05":
-        return "reproduced" if r.estimate >= 0.05 else "not reproduced"
-    if d == "max<=0.70":
-        return "reproduced" if r.estimate <= 0.70 else "not reproduced"
-    if d == "interval(0,0.5]&test>0":
-        if 0 < r.estimate <= 0.5 and r.p_holm < alpha:
-            return "reproduced"
-        return "contradicted" if r.ci_hi < 0 else "not reproduced"
-    raise ValueError(f"unknown decision rule {d!r}")
+#: claim -> (what computes its rows, the tables it needs)
+_JUDGES = {
+    "pso_level_200": (_judge_pso_level, ("fig10",)),
+    "cpso_gain_fig10": (_judge_cpso_gain, ("fig10",)),
+    "cpso_sensing_helps": (_judge_sensing_helps, ("fig10", "controls")),
+    "flat_by_10": (_judge_flat_by_10, ("fig10",)),
+    "speed_classes": (_judge_speed_classes, ("fig10",)),
+    "pso_vs_sa": (_judge_pso_vs_sa, ("sa_pso", "sa_accept")),
+    "sa_acceptance": (_judge_sa_acceptance, ("sa_pso", "sa_accept")),
+    "pso_settling_50": (_judge_pso_settling, ("sa_pso", "sa_accept")),
+    "more_robots_fewer_iterations": (_judge_size, ("size",)),
+    "individual_unstable": (_judge_individual, ("indiv",)),
+    "population_slight_gain": (_judge_population, ("indiv",)),
+    "diversity_hurts_pso": (_judge_diversity, ("diversity",)),
+}
 
 
 def amendment2_verdict(diff, p_holm: float, *, margin: float, alpha: float = 0.05) -> str:
@@ -602,20 +671,15 @@ def amendment2_verdict(diff, p_holm: float, *, margin: float, alpha: float = 0.0
     (its 95 % t interval); ``p_holm``: its one-sided p-value (mean > 0) after Holm over the family;
     ``margin``: the TOST equivalence margin. The first outcome that holds, in this order: "reproduced"
     (p_holm < alpha), "contradicted" (the 95 % CI lies below 0), "equivalent" (TOST at alpha against
-    +-margin), "inconclusive".
+    +-margin), "inconclusive" (:func:`hexlib.claimspec.amendment2_rule`).
     """
     if diff.margin != margin:
         raise ValueError(f"the paired difference was computed with margin {diff.margin}, the rule's is {margin}: "
                          "recompute it with paired_difference(d, margin=...)")
     if not np.isfinite(p_holm) or not 0.0 <= p_holm <= 1.0:
         raise ValueError(f"p_holm={p_holm!r}: expected a p-value in [0, 1]")
-    if p_holm < alpha:
-        return "reproduced"
-    if diff.ci_hi < 0.0:
-        return "contradicted"
-    if diff.equivalent(alpha):
-        return "equivalent"
-    return "inconclusive"
+    rule = amendment2_rule({"amendment_2": {"equivalence_margin_mm_s": margin}, "meta": {"alpha": alpha}})
+    return rule.verdict(diff.mean, diff.ci_lo, diff.ci_hi, p_holm, equivalent=diff.equivalent(alpha))
 
 
 # ------------------------------------------------------------------------------------------------ CLI

@@ -36,27 +36,61 @@ def test_settling_iteration():
         C.settling_iteration([1.0, np.nan])
 
 
-def _row(decide, estimate, p_holm=np.nan, ci_lo=np.nan, ci_hi=np.nan, role="confirmatory"):
-    return SimpleNamespace(decide=decide, estimate=estimate, p_holm=p_holm, ci_lo=ci_lo, ci_hi=ci_hi, role=role)
-
-
 def test_verdict_words_follow_the_rules():
-    v = C._verdict
-    assert v(_row("test>0", 0.2, 0.01, 0.1, 0.3)) == "reproduced"
-    assert v(_row("test>0", -0.2, 1.0, -0.3, -0.1)) == "contradicted"
-    assert v(_row("test>0", 0.05, 0.2, -0.1, 0.2)) == "not shown"
-    assert v(_row("ratio", 0.7, 0.001, 0.6, 0.8)) == "reproduced"
-    assert v(_row("ratio", 0.5, 0.001, 0.4, 0.6)) == "not reproduced"
-    assert v(_row("ratio", 1.2, 0.99, 1.1, 1.3)) == "contradicted"
-    assert v(_row("interval[10,30]", 15)) == "reproduced" and v(_row("interval[10,30]", 9)) == "not reproduced"
-    assert v(_row("max<=15", 16)) == "not reproduced"
-    assert v(_row("spearman<0&final_close:0.05", -0.3, 0.01)) == "reproduced"
-    assert v(_row("spearman<0&final_close:0.20", -0.3, 0.01)) == "not reproduced"
-    assert v(_row("interval(0,0.5]&test>0", 0.1, 0.01, 0.05, 0.15)) == "reproduced"
-    assert v(_row("interval(0,0.5]&test>0", -0.3, 1.0, -0.4, -0.2)) == "contradicted"
-    assert v(_row("report", 1.0, role="calibration target")) == "reported"
-    with pytest.raises(ValueError, match="unknown decision rule"):
-        v(_row("vibes", 1.0))
+    """Every rule of the claims file, through its typed spec (the thresholds of [decisions])."""
+    sp = C.specs()
+
+    def v(claim, estimate, p_holm=np.nan, ci_lo=np.nan, ci_hi=np.nan, close=None):
+        return sp[claim].rule.verdict(estimate, ci_lo, ci_hi, p_holm, close=close)
+
+    assert v("cpso_gain_fig10", 0.2, 0.01, 0.1, 0.3) == "reproduced"
+    assert v("cpso_gain_fig10", -0.2, 1.0, -0.3, -0.1) == "contradicted"
+    assert v("cpso_gain_fig10", 0.05, 0.2, -0.1, 0.2) == "not shown"
+    assert v("cpso_gain_fig10", 0.2, np.nan, 0.1, 0.3) == "not shown"   # no p-value: no test passed
+    assert v("pso_vs_sa", 0.7, 0.001, 0.6, 0.8) == "reproduced"
+    assert v("pso_vs_sa", 0.5, 0.001, 0.4, 0.6) == "not reproduced"
+    assert v("pso_vs_sa", 1.2, 0.99, 1.1, 1.3) == "contradicted"
+    assert v("sa_acceptance", 15) == "reproduced" and v("sa_acceptance", 9) == "not reproduced"
+    assert v("sa_acceptance", 10) == "reproduced" and v("sa_acceptance", 30) == "reproduced"
+    assert v("pso_settling_50", 3) == "reproduced" and v("pso_settling_50", 10) == "not reproduced"
+    assert v("flat_by_10", 16) == "not reproduced" and v("flat_by_10", 15) == "reproduced"
+    assert v("more_robots_fewer_iterations", -0.3, 0.01, close=0.05) == "reproduced"
+    assert v("more_robots_fewer_iterations", -0.3, 0.01, close=0.20) == "not reproduced"
+    assert v("more_robots_fewer_iterations", -0.3, 0.2, close=0.05) == "not reproduced"
+    assert v("speed_classes", 0.05) == "reproduced" and v("speed_classes", 0.04) == "not reproduced"
+    assert v("individual_unstable", 0.70) == "reproduced" and v("individual_unstable", 0.71) == "not reproduced"
+    assert v("population_slight_gain", 0.1, 0.01, 0.05, 0.15) == "reproduced"
+    assert v("population_slight_gain", 0.0, 0.01, -0.05, 0.05) == "not reproduced"   # (0, 0.5]: 0 is outside
+    assert v("population_slight_gain", -0.3, 1.0, -0.4, -0.2) == "contradicted"
+    assert v("diversity_hurts_pso", -0.3, 0.01) == "reproduced"
+    assert v("diversity_hurts_pso", 0.3, 0.9) == "contradicted" and v("diversity_hurts_pso", -0.1, 0.3) == "not shown"
+    assert v("pso_level_200", 1.0) == "reported"
+    assert sp["more_robots_fewer_iterations"].rule.decide_code(0.11374) == "spearman<0&final_close:0.1137"
+    with pytest.raises(ValueError, match="close"):
+        v("more_robots_fewer_iterations", -0.3, 0.01)
+
+
+def test_claim_specs_are_checked_against_the_file():
+    from hexlib.claimspec import ARMS, Rule, arm_label, claim_specs
+
+    cl = C.load_claims()
+    sp = claim_specs(cl)
+    assert list(sp) == list(cl["claims"])
+    assert all(s.table in C.BLOCKS and s.title for s in sp.values())
+    assert sp["cpso_sensing_helps"].pairs(200) == [("cpso[random]@200", "cpso@200"), ("cpso[one group]@200", "cpso@200")]
+    assert arm_label("cpso[random]", 50, " (w 1.6)") == "cpso[random]@50 (w 1.6)" and ARMS["cpso[join]"].config
+    broken = {**cl, "decisions": {k: v for k, v in cl["decisions"].items() if k != "sa_acceptance"}}
+    with pytest.raises(ValueError, match="sa_acceptance"):
+        claim_specs(broken)
+    for bad, msg in (({"threshold": 3}, "unknown keys"), ({"arms": ["pso[fast]"]}, "pso\\[fast\\]"),
+                     ({"contradicted": "sometimes"}, "contradicted"), ({"otherwise": "maybe"}, "otherwise")):
+        edited = {**cl, "decisions": {**cl["decisions"], "sa_acceptance": {**cl["decisions"]["sa_acceptance"], **bad}}}
+        with pytest.raises(ValueError, match=msg):
+            claim_specs(edited)
+    with pytest.raises(ValueError, match="valid arms"):
+        arm_label("psoo", 10)
+    with pytest.raises(ValueError, match="equivalent="):
+        Rule("x", test=True, equivalence_margin_mm_s=0.1).verdict(0.0, -0.1, 0.1, 0.5)
 
 
 @pytest.fixture
@@ -115,10 +149,11 @@ def test_group_sizes_follow_max_group_and_readings(syn_pools):
 
 def test_best_group_weight_picks_the_highest_final_mean():
     t = pd.DataFrame({"label": ["cpso@w=0.4", "cpso@w=0.8", "cpso@w=0.4", "cpso@w=0.8"], "iteration": [9] * 4,
-                      "seed": [0, 0, 1, 1], "mean_speed_mm_s": [1.0, 2.0, 1.5, 1.9]})
+                      "algorithm": "cpso", "w_group": [0.4, 0.8, 0.4, 0.8], "seed": [0, 0, 1, 1],
+                      "mean_speed_mm_s": [1.0, 2.0, 1.5, 1.9]})
     assert C.best_group_weight(t) == 0.8
     with pytest.raises(ValueError, match="w_group"):
-        C.best_group_weight(t.assign(label="pso"))
+        C.best_group_weight(t.assign(algorithm="pso"))
 
 
 def test_block_configs_are_valid_and_unknown_blocks_are_refused():

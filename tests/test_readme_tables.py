@@ -18,13 +18,14 @@ def test_results_block_has_every_claim():
     rule text (behind a details element) in the README table."""
     import tomllib
 
-    from hexlib.book.claims import CLAIM_TITLES
+    from hexlib.book.claims import claim_titles
 
+    titles = claim_titles()
     text = (ROOT / "README.md").read_text()
     block = text.split("<!-- results:start -->", 1)[1].split("<!-- results:end -->", 1)[0]
     claims = tomllib.loads((ROOT / "data" / "claims.toml").read_text())["claims"]
     for name, c in claims.items():
-        rows = [line for line in block.splitlines() if line.startswith(f"| {CLAIM_TITLES[name]} |")]
+        rows = [line for line in block.splitlines() if line.startswith(f"| {titles[name]} |")]
         assert rows and all(f"<details><summary>rule</summary>{c['paper']}" in line and c["rule"] in line for line in rows), name
         assert rows, name
         assert all(any(w in line for w in ("**reproduced**", "**not reproduced**", "**not shown**",

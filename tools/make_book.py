@@ -43,7 +43,7 @@ def _title(nb_path: Path) -> str:
 
 
 def landing_page(claims: pd.DataFrame, notebooks: list[Path]) -> str:
-    from hexlib.book.claims import CLAIM_TITLES, answer_html, answer_summary, badge_html
+    from hexlib.book.claims import answer_html, answer_summary, badge_html, claim_titles
 
     out = ["# hexswarm: the answer first", "", answer_html(answer_summary(claims)), "",
             "```{figure} figures/13_fig10_bands.png",
@@ -59,9 +59,10 @@ def landing_page(claims: pd.DataFrame, notebooks: list[Path]) -> str:
             '<table class="claims"><thead><tr><th>Claim</th><th>Swarm</th><th>Verdict</th><th>Ours</th><th>Rule</th>'
             "</tr></thead><tbody>"]
     span = claims.groupby("claim", sort=False).size()
+    titles = claim_titles()
     seen = set()
     for r in claims.itertuples():
-        title = CLAIM_TITLES.get(r.claim, r.claim.replace("_", " "))
+        title = titles.get(r.claim, r.claim.replace("_", " "))
         first = "" if r.claim in seen else f'<td rowspan="{span[r.claim]}">{html.escape(title)}</td>'
         seen.add(r.claim)
         out.append(f"<tr>{first}<td>{html.escape(str(r.size))}</td><td>{badge_html(str(r.verdict))}</td>"

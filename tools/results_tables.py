@@ -72,8 +72,9 @@ def claims_rows():
     """Every claim of data/claims.toml, one row per claim and swarm size: its short name, the verdict of
     its frozen rule (notebook 13), our estimate, the same rule on the model before calibration, and the
     rule itself behind a details element."""
-    from hexlib.book.claims import CLAIM_TITLES
+    from hexlib.book.claims import claim_titles
 
+    titles = claim_titles()
     j = _csv("13_claims.csv")
     if j is None:
         return []
@@ -90,7 +91,7 @@ def claims_rows():
         ub = "—" if u_r is None else f"{u_r['verdict']}: {u_r['ours']}"
         role = "calibration target: reported, not evidence" if r["role"].startswith("calibration") else r["role"]
         rule = (f"<details><summary>rule</summary>{r['paper']} ({r['where']}). {role}; rule: {r['rule']}</details>")
-        rows.append((CLAIM_TITLES.get(r["claim"], r["claim"]), _size_text(size), f"**{r['verdict']}**{ph}", ours, ub, rule))
+        rows.append((titles.get(r["claim"], r["claim"]), _size_text(size), f"**{r['verdict']}**{ph}", ours, ub, rule))
     return rows
 
 

@@ -7,6 +7,8 @@ import numpy as np
 import pandas as pd
 
 from .. import paper
+from ..claims import load_claims
+from ..claimspec import arm_label, claim_specs
 
 PAPER_PSO_MM_S, PAPER_CPSO_MM_S = paper.value("fig10.pso_mean_mm_s"), paper.value("fig10.cpso_mean_mm_s")
 _COLOURS = {"pso": "tab:blue", "cpso": "tab:orange"}
@@ -18,11 +20,11 @@ def fig10_figure(curves: pd.DataFrame, sim_curves: pd.DataFrame | None, sizes, s
     fig, axes = plt.subplots(1, len(sizes), figsize=(5.2 * len(sizes), 3.8), sharey=True, squeeze=False)
     for ax, n in zip(axes[0], sizes):
         for alg in ("pso", "cpso"):
-            c = curves[curves["label"] == f"{alg}@{n}"]
+            c = curves[curves["label"] == arm_label(alg, n)]
             ax.plot(c["iteration"], c["mean"], color=_COLOURS[alg], label=f"{alg.upper()} (tabulated robots)")
             ax.fill_between(c["iteration"], c["lo"], c["hi"], color=_COLOURS[alg], alpha=0.25, lw=0)
             if sim_curves is not None:
-                s = sim_curves[sim_curves["label"] == f"{alg}@{n} simulator"]
+                s = sim_curves[sim_curves["label"] == arm_label(alg, n, " simulator")]
                 if not s.empty:
                     k = int(s["seeds"].iloc[0])
                     ax.plot(s["iteration"], s["mean"], color=_COLOURS[alg], ls="--",
@@ -144,27 +146,22 @@ def baseline_figure(summary: pd.DataFrame, metric: str = "frac_oracle", xlabel: 
     return fig
 
 
+def rules_table(specs: dict) -> pd.DataFrame:
+    """One row per claim spec (:func:`hexlib.claims.specs`): its text, role, frozen rule, the statistic
+    and the decision rule's short name."""
+    return pd.DataFrame([{"claim": s.name, "where": s.where, "paper": s.paper, "role": s.role, "rule": s.rule_text,
+                          "statistic": s.statistic, "decision": s.rule.code} for s in specs.values()])
+
+
 def verdict_table(judged: pd.DataFrame) -> pd.DataFrame:
     """The columns a reader needs, in the order of the claims file."""
     cols = ["claim", "size", "paper", "ours", "rule", "p_holm", "overlap", "verdict"]
     return judged[cols].rename(columns={"p_holm": "p (Holm)", "overlap": "swarm overlap"})
 
 
-#: one short name per claim of data/claims.toml, for tables and the landing page (the rule stays in the file)
-CLAIM_TITLES = {
-    "pso_level_200": "PSO swarm mean ~3.55 mm/s (calibration target)",
-    "cpso_gain_fig10": "CPSO beats PSO (Fig. 10)",
-    "cpso_sensing_helps": "the sensing feature is why CPSO gains",
-    "flat_by_10": "PSO and CPSO flat by iteration 10",
-    "speed_classes": "slow and fast robots both occur",
-    "pso_vs_sa": "PSO ends within 30 % of single-robot SA",
-    "sa_acceptance": "SA accepts ~20 of 100 steps",
-    "pso_settling_50": "PSO stable after ~6 iterations (50 robots)",
-    "more_robots_fewer_iterations": "more robots need fewer iterations",
-    "individual_unstable": "the Individual algorithm is unstable",
-    "population_slight_gain": "the Population algorithm gains slightly",
-    "diversity_hurts_pso": "diversity hurts PSO",
-}
+def claim_titles() -> dict[str, str]:
+    """One short name per claim (``title`` of its ``[decisions]`` entry in data/claims.toml)."""
+    return {name: spec.title for name, spec in claim_specs(load_claims()).items()}
 #: badge colour of each verdict (the landing page's CSS classes are verdict-<word>)
 VERDICT_COLOURS = {"reproduced": "#1a7f37", "not reproduced": "#9a6700", "not shown": "#6e7781",
                    "contradicted": "#cf222e", "reported": "#0969da", "equivalent": "#8250df", "inconclusive": "#6e7781"}
@@ -176,7 +173,8 @@ def answer_summary(claims: pd.DataFrame) -> dict:
     CPSO - PSO estimates with their CIs at each swarm size; texts for the README and the book."""
     conf = claims[claims["role"] == "confirmatory"]
     by_claim = conf.drop_duplicates("claim").set_index("claim")["claim_verdict"]
-    title = {c: CLAIM_TITLES.get(c, c.replace("_", " ")) for c in by_claim.index}
+    titles = claim_titles()
+    title = {c: titles.get(c, c.replace("_", " ")) for c in by_claim.index}
     reproduced = [title[c] for c, v in by_claim.items() if v == "reproduced"]
     contradicted = [title[c] for c, v in by_claim.items() if v == "contradicted"]
     other = [title[c] for c, v in by_claim.items() if v not in ("reproduced", "contradicted")]
