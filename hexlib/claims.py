@@ -39,8 +39,8 @@ from .statistics import paired_difference, t_interval
 __all__ = ["CLAIMS_FILE", "SEEDS", "SIZES", "W_GROUPS", "DIVERSITY_POOLS", "BLOCKS", "CONTROL_ARMS", "READING_ARMS",
            "GROUPING_READINGS", "load_claims", "specs", "block_configs", "comparison_pairs", "reading_group_sizes",
            "run_block", "fresh_simulator_cell", "simulator_digest", "load_simulator_table", "sa_acceptance",
-           "group_sizes", "settling_iteration", "holm", "best_group_weight", "judge", "StaleClaimsError", "differences",
-           "curves", "size_summary", "final_summary", "sa_pso_ratios", "amendment2_verdict"]
+           "group_sizes", "settling_iteration", "holm", "best_group_weight", "judge", "StaleClaimsError",
+           "size_summary", "sa_pso_ratios", "amendment2_verdict"]
 
 CLAIMS_FILE = DATA_DIR / "claims.toml"
 CLAIMS_DIR = DATA_DIR / "claims"
@@ -378,20 +378,6 @@ def best_group_weight(table: pd.DataFrame) -> float:
     return float(means.idxmax())
 
 
-def differences(table: pd.DataFrame, pairs, iteration: int | None = None, metric: str = "mean_speed_mm_s"
-                ) -> pd.DataFrame:
-    """Paired ``b - a`` per pair ``(a, b)`` of labels at ``iteration`` (default: the last): mean, 95 % t CI,
-    one-sided p for ``b > a`` (exploratory rows: no correction), relative difference, seeds."""
-    it = int(table["iteration"].max()) if iteration is None else int(iteration)
-    rows = []
-    for a, b in pairs:
-        r = _paired(table, a, b, it, metric)
-        rows.append(dict(a=a, b=b, iteration=it, metric=metric, mean_a=r["mean_a"], mean_b=r["mean_b"],
-                         diff=r["estimate"], ci_lo=r["ci_lo"], ci_hi=r["ci_hi"], p_one_sided=r["p_raw"],
-                         rel_diff=r["estimate"] / r["mean_a"] if r["mean_a"] else np.nan, seeds=r["n"]))
-    return pd.DataFrame(rows)
-
-
 def sa_pso_ratios(table: pd.DataFrame, pairs) -> pd.DataFrame:
     """Per pair ``(pso_label, sa_label)``: per swarm, PSO's swarm-mean current speed at its last iteration
     over SA's swarm-mean current-state speed at its last; mean ratio with a 95 % t CI."""
@@ -401,16 +387,7 @@ def sa_pso_ratios(table: pd.DataFrame, pairs) -> pd.DataFrame:
         ls = int(table.loc[table["label"] == s, "iteration"].max())
         r = (_at(table, p, lp) / _at(table, s, ls, "mean_current_speed_mm_s")).dropna()
         m, lo, hi = _t(r)
-        rows.append(dict(pso=p, sa=s, pso_trials=lp + 1, sa_trials=ls + 1, ratio=m, ci_lo=lo, ci_hi=hi, seeds=len(r)))
-    return pd.DataFrame(rows)
-
-
-def curves(table: pd.DataFrame, metric: str = "mean_speed_mm_s") -> pd.DataFrame:
-    """Seed-mean curve of every label with its 95 % t band (label, iteration, mean, lo, hi, seeds)."""
-    rows = []
-    for (label, it), g in table.groupby(["label", "iteration"], sort=False):
-        m, lo, hi = _t(g[metric].to_numpy())
-        rows.append(dict(label=label, iteration=int(it), mean=m, lo=lo, hi=hi, seeds=int(g["seed"].nunique())))
+        rows.append(dict(pso=p, sa=s, pso_trials=lp + 1, sa_trials=ls + 1, ratio=m, ci_lo=lo, ci_hi=hi, n_seeds=len(r)))
     return pd.DataFrame(rows)
 
 
@@ -425,23 +402,10 @@ def size_summary(table: pd.DataFrame, algorithms=("pso", "cpso")) -> pd.DataFram
             final = cur.iloc[-1].to_numpy()
             sm, slo, shi = _t(settle)
             fm, flo, fhi = _t(final)
-            rows.append(dict(algorithm=alg, n_robots=int(n), seeds=cur.shape[1], settling_median=float(np.median(settle)),
+            rows.append(dict(algorithm=alg, n_robots=int(n), n_seeds=cur.shape[1], settling_median=float(np.median(settle)),
                              settling_mean=sm, settling_lo=slo, settling_hi=shi, final_mm_s=fm, final_lo=flo,
                              final_hi=fhi))
     return pd.DataFrame(rows).sort_values(["algorithm", "n_robots"]).reset_index(drop=True)
-
-
-def final_summary(table: pd.DataFrame, metrics=("mean_speed_mm_s", "mean_deployed_mm_s", "frac_oracle")) -> pd.DataFrame:
-    """Mean and 95 % t CI over seeds of each metric at each label's last iteration."""
-    rows = []
-    for label, g in table.groupby("label", sort=False):
-        last = g[g["iteration"] == g["iteration"].max()]
-        row = dict(label=label, seeds=int(last["seed"].nunique()), trials_per_robot=int(last["iteration"].max()) + 1)
-        for m in metrics:
-            if m in last:
-                row[m], row[f"{m}_lo"], row[f"{m}_hi"] = _t(last[m].to_numpy())
-        rows.append(row)
-    return pd.DataFrame(rows)
 
 
 # ------------------------------------------------------------------------------------------- verdicts

@@ -123,13 +123,9 @@ def _csv(name):
     return pd.read_csv(p) if p.exists() else None
 
 
-def _diff_ci(r, nd=3):
-    """A paired difference row of hexlib.claims.differences as 'mean [lo, hi]'."""
-    return f"{r['diff']:+.{nd}f} [{r['ci_lo']:+.{nd}f}, {r['ci_hi']:+.{nd}f}]"
-
-
 def _diff(r, nd=3):
-    """'+0.012 [-0.004, +0.030]' and a verdict from whether the 95 % CI excludes 0."""
+    """A row of hexlib.comparisons.paired_differences as '+0.012 [-0.004, +0.030]', and a verdict from
+    whether the 95 % CI excludes 0."""
     txt = f"{r['mean_diff']:+.{nd}f} [{r['ci_lo']:+.{nd}f}, {r['ci_hi']:+.{nd}f}]"
     if r["ci_lo"] > 0:
         verdict = "higher"
@@ -169,10 +165,10 @@ def findings_rows():
         for n in sorted({int(x.split("@")[1]) for x in c["a"] if x.startswith("pso@")}, reverse=True):
             d = c[(c["a"] == f"pso@{n}")]
             rows.append((f"Which part of CPSO helps? (each variant − PSO, final swarm-mean speed, {n} robots, Table I)",
-                         "; ".join(f"{r['b'].split('@')[0]}: {_diff_ci(r)}" for _, r in d.iterrows()), "13"))
+                         "; ".join(f"{r['b'].split('@')[0]}: {_diff(r)[0]}" for _, r in d.iterrows()), "13"))
             d = c[(c["a"] == f"cpso[random]@{n}")]
             rows.append((f"… and each variant − CPSO with random groups of the same sizes ({n} robots)",
-                         "; ".join(f"{r['b'].split('@')[0]}: {_diff_ci(r)}" for _, r in d.iterrows()), "13"))
+                         "; ".join(f"{r['b'].split('@')[0]}: {_diff(r)[0]}" for _, r in d.iterrows()), "13"))
     w = _csv("13_w_group_search.csv")
     cb = _csv("13_controls_best_w.csv")
     if w is not None and cb is not None:
@@ -180,7 +176,7 @@ def findings_rows():
         big = max(int(x.split("@")[1].split(" ")[0]) for x in cb["a"] if x.startswith("pso@"))
         d = cb[cb["a"] == f"pso@{big}"]
         rows.append((f"… at the best group weight ({best}, chosen on separate swarms), {big} robots, − PSO",
-                     "; ".join(f"{r['b'].split('@')[0]}: {_diff_ci(r)}" for _, r in d.iterrows()), "13"))
+                     "; ".join(f"{r['b'].split('@')[0]}: {_diff(r)[0]}" for _, r in d.iterrows()), "13"))
     g = _csv("13_group_sizes.csv")
     rd = _csv("13_readings.csv")
     if g is not None and rd is not None:
@@ -193,7 +189,7 @@ def findings_rows():
         big = max(int(x.split("@")[1]) for x in rd["a"])
         d = rd[rd["a"] == f"pso@{big}"]
         rows.append((f"CPSO − PSO under each reading ({big} robots, final swarm-mean speed)",
-                     "; ".join(f"{r['b'].split('@')[0]}: {_diff_ci(r)}" for _, r in d.iterrows()), "13"))
+                     "; ".join(f"{r['b'].split('@')[0]}: {_diff(r)[0]}" for _, r in d.iterrows()), "13"))
     ra = _csv("13_sa_pso_ratios.csv")
     if ra is not None:
         rows.append(("PSO / SA under the readings (50 robots; PSO iteration 19, SA after 100 trials)",

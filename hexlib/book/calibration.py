@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 
 from .. import paper
-from ..statistics import t_interval
+from ..comparisons import bands
 
 
 def load_attempts(amendment: int | None) -> list[dict]:
@@ -109,25 +109,16 @@ def plot_screen(points: pd.DataFrame, protocol: dict, chosen: dict, axes=None):
     return axes
 
 
-def confirm_curves(confirm: pd.DataFrame) -> pd.DataFrame:
-    """Per swarm size and iteration: mean over seeds of the swarm-mean speed with its 95 % t interval."""
-    rows = []
-    for (n, it), g in confirm.groupby(["n_robots", "iteration"]):
-        m, lo, hi = t_interval(g["mean_speed_mm_s"])
-        rows.append({"n_robots": n, "iteration": it, "mean_mm_s": m, "ci_lo": lo, "ci_hi": hi, "seeds": len(g)})
-    return pd.DataFrame(rows)
-
-
 def plot_confirm(confirm: pd.DataFrame, targets: pd.DataFrame, ax=None):
     """Mean PSO curves of the fresh confirmation swarms with 95 % bands; the target band at iteration 10."""
     import matplotlib.pyplot as plt
 
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 4))
-    cur = confirm_curves(confirm)
+    cur = bands(confirm, "mean_speed_mm_s", by="n_robots")
     for j, (n, g) in enumerate(cur.groupby("n_robots")):
-        ax.plot(g["iteration"], g["mean_mm_s"], "-", color=f"C{j}", label=f"{n} robots, mean of {g['seeds'].iloc[0]} swarms")
-        ax.fill_between(g["iteration"], g["ci_lo"], g["ci_hi"], color=f"C{j}", alpha=0.25, lw=0)
+        ax.plot(g["iteration"], g["mean"], "-", color=f"C{j}", label=f"{n} robots, mean of {g['n_seeds'].iloc[0]} swarms")
+        ax.fill_between(g["iteration"], g["lo"], g["hi"], color=f"C{j}", alpha=0.25, lw=0)
     lo, hi = targets["band_lo"].iloc[0], targets["band_hi"].iloc[0]
     ax.errorbar([10], [(lo + hi) / 2], yerr=[[(hi - lo) / 2]], fmt="none", ecolor="k", capsize=6, lw=2,
                 label=f"paper {paper.value('fig10.pso_mean_mm_s'):g} mm/s +-10 % (target, iteration 10)")
@@ -138,27 +129,18 @@ def plot_confirm(confirm: pd.DataFrame, targets: pd.DataFrame, ax=None):
     return ax
 
 
-def heldout_curves(heldout: pd.DataFrame) -> pd.DataFrame:
-    it = heldout[heldout["kind"] == "iteration"]
-    rows = []
-    for (a, k), g in it.groupby(["algorithm", "iteration"]):
-        m, lo, hi = t_interval(g["mean_speed_mm_s"])
-        rows.append({"algorithm": a, "iteration": k, "mean_mm_s": m, "ci_lo": lo, "ci_hi": hi, "seeds": len(g)})
-    return pd.DataFrame(rows)
-
-
 def plot_fig10(heldout: pd.DataFrame, ax=None, title="Fig. 10 setting on the calibrated model"):
     """PSO (dashed) vs CPSO (solid), 200 simulated robots, mean over the swarms with 95 % t bands."""
     import matplotlib.pyplot as plt
 
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 4))
-    cur = heldout_curves(heldout)
+    cur = bands(heldout[heldout["kind"] == "iteration"], "mean_speed_mm_s", by="algorithm")
     for a, style, col in (("pso", "--", "C0"), ("cpso", "-", "k")):
-        g = cur[cur["algorithm"] == a]
-        ax.plot(g["iteration"], g["mean_mm_s"], style, color=col,
-                label=f"{a.upper()} (mean of {g['seeds'].iloc[0]} swarms of 200, 95 % band)")
-        ax.fill_between(g["iteration"], g["ci_lo"], g["ci_hi"], color=col, alpha=0.2, lw=0)
+        g = cur[cur["algorithm"] == a].sort_values("iteration")
+        ax.plot(g["iteration"], g["mean"], style, color=col,
+                label=f"{a.upper()} (mean of {g['n_seeds'].iloc[0]} swarms of 200, 95 % band)")
+        ax.fill_between(g["iteration"], g["lo"], g["hi"], color=col, alpha=0.2, lw=0)
     pso, cpso = paper.value("fig10.pso_mean_mm_s"), paper.value("fig10.cpso_mean_mm_s")
     ax.axhline(pso, color="C0", lw=0.8, alpha=0.6)
     ax.axhline(cpso, color="k", lw=0.8, alpha=0.6)
@@ -199,5 +181,5 @@ def knob_table(points: pd.DataFrame) -> pd.DataFrame:
 
 
 __all__ = ["load_attempts", "amendment_table", "settings_tried", "targets_table", "heldout_table",
-           "protocol_tables", "plot_fig10", "plot_screen", "confirm_curves", "plot_confirm", "heldout_curves",
+           "protocol_tables", "plot_fig10", "plot_screen", "plot_confirm",
            "plot_heldout", "knob_table"]

@@ -9,6 +9,7 @@ import pandas as pd
 from .. import paper
 from ..claims import load_claims
 from ..claimspec import arm_label, claim_specs
+from ..comparisons import bands
 
 PAPER_PSO_MM_S, PAPER_CPSO_MM_S = paper.value("fig10.pso_mean_mm_s"), paper.value("fig10.cpso_mean_mm_s")
 _COLOURS = {"pso": "tab:blue", "cpso": "tab:orange"}
@@ -26,7 +27,7 @@ def fig10_figure(curves: pd.DataFrame, sim_curves: pd.DataFrame | None, sizes, s
             if sim_curves is not None:
                 s = sim_curves[sim_curves["label"] == arm_label(alg, n, " simulator")]
                 if not s.empty:
-                    k = int(s["seeds"].iloc[0])
+                    k = int(s["n_seeds"].iloc[0])
                     ax.plot(s["iteration"], s["mean"], color=_COLOURS[alg], ls="--",
                             label=f"{alg.upper()} (simulator, {k} swarms)")
         ax.axhline(PAPER_PSO_MM_S, color="tab:blue", lw=0.8, ls=":", label=f"paper: PSO {PAPER_PSO_MM_S:g}")
@@ -37,23 +38,6 @@ def fig10_figure(curves: pd.DataFrame, sim_curves: pd.DataFrame | None, sizes, s
     axes[0, 0].set_ylabel("swarm-mean current speed (mm/s)")
     axes[0, -1].legend(fontsize=7, loc="lower right")
     fig.suptitle(f"Fig. 10 at the paper's sizes: mean and 95 % band over {seeds_text}", fontsize=10)
-    fig.tight_layout()
-    return fig
-
-
-def differences_figure(diffs: pd.DataFrame, title: str, xlabel: str = "difference at the last iteration (mm/s)"):
-    """Forest plot: one row per paired difference, mean with its 95 % CI, a line at 0."""
-    d = diffs.iloc[::-1].reset_index(drop=True)
-    fig, ax = plt.subplots(figsize=(7.5, 0.38 * len(d) + 1.2))
-    y = np.arange(len(d))
-    for yi, r in zip(y, d.itertuples()):
-        colour = "tab:green" if r.ci_lo > 0 else ("tab:red" if r.ci_hi < 0 else "0.4")
-        ax.errorbar([r.diff], [yi], xerr=[[r.diff - r.ci_lo], [r.ci_hi - r.diff]], fmt="o", color=colour, capsize=3)
-    ax.axvline(0, color="k", lw=0.8)
-    ax.set_yticks(y, [f"{b}  -  {a}" for a, b in zip(d["a"], d["b"])], fontsize=8)
-    ax.set_xlabel(xlabel)
-    ax.set_title(title, fontsize=10)
-    ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
     return fig
 
@@ -75,7 +59,7 @@ def group_size_figure(sizes: pd.DataFrame, max_group: int = 10):
     return fig
 
 
-def sa_figure(sa_pso: pd.DataFrame, accept: pd.DataFrame, curve_fn):
+def sa_figure(sa_pso: pd.DataFrame, accept: pd.DataFrame):
     """(a) accepted proposals per robot; (b) SA's current-state speed against iterations and against the
     mean number of accepted updates, beside PSO (the caption of Fig. 9 suggests the latter axis)."""
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.8))
@@ -90,9 +74,9 @@ def sa_figure(sa_pso: pd.DataFrame, accept: pd.DataFrame, curve_fn):
     a.set_ylabel("robots")
     a.legend(fontsize=8)
     a.set_title("(a) SA acceptances over all robots", fontsize=10)
-    sa = curve_fn(sa_pso[sa_pso["label"] == "sa"], "mean_current_speed_mm_s")
-    frac = curve_fn(sa_pso[sa_pso["label"] == "sa"], "frac_accepted")
-    pso = curve_fn(sa_pso[sa_pso["label"] == "pso"], "mean_speed_mm_s")
+    sa = bands(sa_pso[sa_pso["label"] == "sa"], "mean_current_speed_mm_s")
+    frac = bands(sa_pso[sa_pso["label"] == "sa"], "frac_accepted")
+    pso = bands(sa_pso[sa_pso["label"] == "pso"], "mean_speed_mm_s")
     b.plot(sa["iteration"], sa["mean"], color="tab:green", label="SA current state vs trials")
     b.fill_between(sa["iteration"], sa["lo"], sa["hi"], color="tab:green", alpha=0.2, lw=0)
     accepted = np.cumsum(np.r_[0.0, frac["mean"].to_numpy()[1:]])

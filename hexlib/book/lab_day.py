@@ -143,7 +143,7 @@ def trials_needed(swarm_size_table: pd.DataFrame, n_robots: int) -> pd.DataFrame
     t["bench_robots"] = n_robots
     t["trials_median"] = (t["settling_median"] + 1) * n_robots
     t["trials_hi"] = (np.ceil(t["settling_hi"]) + 1) * n_robots
-    return t[["algorithm", "n_robots", "bench_robots", "seeds", "settling_median", "settling_mean", "settling_lo", "settling_hi",
+    return t[["algorithm", "n_robots", "bench_robots", "n_seeds", "settling_median", "settling_mean", "settling_lo", "settling_hi",
               "final_mm_s", "trials_median", "trials_hi"]]
 
 

@@ -485,17 +485,31 @@ def plot_bands(band, ax=None, labels=None, value="mean", lo="lo", hi="hi", by="l
     return ax
 
 
-def plot_paired_differences(paired, ax=None, label_col="b", names=None, xlabel="paired difference"):
-    """Mean paired difference with its bootstrap CI per comparison (from ``studies.paired_table``)."""
-    ax = _axes(ax)
-    y = np.arange(len(paired))[::-1]
-    mean = paired["mean_diff"].to_numpy()
-    err = np.vstack([mean - paired["ci_lo"].to_numpy(), paired["ci_hi"].to_numpy() - mean])
-    ax.errorbar(mean, y, xerr=err, fmt="o", color="k", capsize=3)
-    ax.axvline(0.0, color="0.5", lw=0.8, ls="--")
-    ax.set_yticks(y)
-    ax.set_yticklabels([(names or {}).get(v, v) for v in paired[label_col]])
+def plot_paired_differences(paired, ax=None, label_col=None, names=None, xlabel="paired difference", title=None):
+    """The forest plot of a :func:`hexlib.comparisons.paired_differences` table: one row per pair (the
+    table's first row on top), the mean difference with its interval, green when the interval lies above
+    0, red when below, grey when it holds 0. Rows are labelled ``b  -  a`` (or by ``label_col``, renamed
+    through ``names``); without ``ax`` a figure sized to the rows is made."""
+    import matplotlib.pyplot as plt
+
+    own = ax is None
+    if own:
+        _, ax = plt.subplots(figsize=(7.5, 0.38 * len(paired) + 1.2))
+    d = paired.iloc[::-1].reset_index(drop=True)
+    y = np.arange(len(d))
+    for yi, r in zip(y, d.itertuples()):
+        colour = "tab:green" if r.ci_lo > 0 else ("tab:red" if r.ci_hi < 0 else "0.4")
+        ax.errorbar([r.mean_diff], [yi], xerr=[[r.mean_diff - r.ci_lo], [r.ci_hi - r.mean_diff]], fmt="o",
+                    color=colour, capsize=3)
+    ax.axvline(0.0, color="k", lw=0.8)
+    text = [f"{b}  -  {a}" for a, b in zip(d["a"], d["b"])] if label_col is None else list(d[label_col])
+    ax.set_yticks(y, [(names or {}).get(v, v) for v in text], fontsize=8)
     ax.set_xlabel(xlabel)
+    if title:
+        ax.set_title(title, fontsize=10)
+    ax.grid(axis="x", alpha=0.3)
+    if own:
+        ax.figure.tight_layout()
     return ax
 
 
