@@ -26,7 +26,7 @@ run) in that order for every configuration, so for a given seed all configuratio
 swarm size optimise *the same robots from the same start* (paired comparisons).
 
 Configurations are flat dicts built by :func:`study_config` (so every sweep table has the same
-columns); statistics over seeds are in :func:`confidence_band` and :func:`paired_comparison`.
+columns); statistics over seeds are in :mod:`hexlib.comparisons` (bands, final summaries, paired differences).
 """
 
 from __future__ import annotations
@@ -41,12 +41,9 @@ from .atlas import CHANNEL_NAMES, AtlasObjective, load_atlas
 from .cells import ALGORITHMS, OPTIMIZERS, cell_streams, make_optimizer, run_cell
 from .landscape import FAST_MM_S, SLOW_MM_S
 from .sensing import chosen_feature
-from .statistics import paired_difference, t_band, wilson_interval
 
-__all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "study_optimizer", "final_values",
-           "confidence_band", "paired_comparison", "summarise_final", "PAPER_FEATURE", "run_study",
-           "paired_table", "STUDY_VERSION", "initial_grouping_quality", "run_detail",
-           "PAPER_SENSOR"]
+__all__ = ["ALGORITHMS", "SENSING", "study_config", "study_cell", "simulator_cell", "study_optimizer", "PAPER_FEATURE",
+           "run_study", "STUDY_VERSION", "initial_grouping_quality", "run_detail", "PAPER_SENSOR"]
 
 #: the project's sensing feature (:func:`hexlib.sensing.chosen_feature`) as the simulator measures it,
 #: and its atlas channel name
@@ -189,83 +186,6 @@ def _scored_run(config, rng, simulator):
     return out
 
 
-# ============================================================================ statistics over seeds
-def final_values(table: pd.DataFrame, metric: str, iteration: int | None = None, by="label") -> pd.DataFrame:
-    """One row per (``by``, seed): ``metric`` at ``iteration`` (default: the last one of each run)."""
-    if metric not in table.columns:
-        raise ValueError(f"metric={metric!r} is not a column; valid: {sorted(table.columns)}")
-    by = [by] if isinstance(by, str) else list(by)
-    if iteration is None:
-        last = table.groupby(by + ["seed"])["iteration"].transform("max")
-        sel = table[table["iteration"] == last]
-    else:
-        sel = table[table["iteration"] == int(iteration)]
-        if sel.empty:
-            raise ValueError(f"iteration={iteration} is not in the table (0..{table['iteration'].max()})")
-    return sel[by + ["seed", metric]].reset_index(drop=True)
-
-
-def confidence_band(table: pd.DataFrame, metric: str, by="label", level: float = 0.95) -> pd.DataFrame:
-    """Mean of ``metric`` over seeds per iteration, with a Student-t confidence interval."""
-    check_real(level, "level", low=0.0, high=1.0, low_open=True, high_open=True)
-    by = [by] if isinstance(by, str) else list(by)
-    # sort=False keeps the configurations in the order the study lists them ("every 2" before "every 10")
-    g = table.groupby(by + ["iteration"], sort=False)[metric]
-    out = g.agg(["mean", "std", "count"]).reset_index()
-    out["lo"], out["hi"] = t_band(out["mean"], out["std"], out["count"], level)
-    return out
-
-
-def paired_comparison(table: pd.DataFrame, metric: str, a: str, b: str, *, rng: np.random.Generator,
-                      by: str = "label", iteration: int | None = None, n_boot: int = 10000,
-                      level: float = 0.95) -> dict:
-    """Paired ``b - a`` over seeds: mean difference, bootstrap CI, Wilcoxon and t tests, P(b beats a).
-
-    Rows are paired by seed (same swarm and start, see :func:`study_cell`); only seeds present for
-    both labels count. ``rng`` drives the bootstrap (percentile interval of the mean difference).
-    """
-    check_generator(rng)
-    n_boot = check_int(n_boot, "n_boot", low=100)
-    fv = final_values(table, metric, iteration, by=by)
-    wide = fv.pivot(index="seed", columns=by, values=metric)
-    for lab in (a, b):
-        if lab not in wide.columns:
-            raise ValueError(f"{by}={lab!r} is not in the table; valid: {sorted(wide.columns)}")
-    pair = wide[[a, b]].dropna()
-    if len(pair) < 2:
-        raise ValueError(f"need at least 2 paired seeds, got {len(pair)}")
-    d = (pair[b] - pair[a]).to_numpy()
-    r = paired_difference(d, level=level, rng=rng, n_boot=n_boot)
-    wl, wh = wilson_interval(r.wins, r.n, level)
-    return {
-        "metric": metric, "a": a, "b": b, "n_seeds": r.n,
-        "mean_a": float(pair[a].mean()), "mean_b": float(pair[b].mean()),
-        "mean_diff": r.mean, "ci_lo": r.boot_lo, "ci_hi": r.boot_hi,
-        "rel_diff": float(r.mean / pair[a].mean()) if pair[a].mean() != 0 else math.nan,
-        "p_wilcoxon": r.p_wilcoxon, "p_ttest": r.p_two_sided,
-        "prob_b_better": r.wins / r.n, "prob_ci_lo": wl, "prob_ci_hi": wh,
-    }
-
-
-def summarise_final(table: pd.DataFrame, metrics, by="label", iteration: int | None = None,
-                    level: float = 0.95) -> pd.DataFrame:
-    """Mean and t-interval over seeds of each metric at the final (or given) iteration, per ``by``."""
-    metrics = [metrics] if isinstance(metrics, str) else list(metrics)
-    by_l = [by] if isinstance(by, str) else list(by)
-    frames = []
-    for m in metrics:
-        fv = final_values(table, m, iteration, by=by_l)
-        g = fv.groupby(by_l, sort=False)[m].agg(["mean", "std", "count"]).reset_index()
-        lo, hi = t_band(g["mean"], g["std"], g["count"], level)
-        g = g.rename(columns={"mean": f"{m}", "std": f"{m}_sd", "count": "n_seeds"})
-        g[f"{m}_lo"] = lo
-        g[f"{m}_hi"] = hi
-        frames.append(g.set_index(by_l))
-    out = pd.concat(frames, axis=1)
-    out = out.loc[:, ~out.columns.duplicated()]
-    return out.reset_index()
-
-
 # ============================================================================ drivers for the notebooks
 #: bump when study_cell's numbers would change (invalidates sweep caches)
 STUDY_VERSION = "study-v3"
@@ -304,17 +224,6 @@ def json_key(config: dict) -> str:
     import json
 
     return json.dumps(config, sort_keys=True, default=str)
-
-
-def paired_table(table: pd.DataFrame, metric: str, baseline: str, others, *, rng: np.random.Generator,
-                 iteration: int | None = None, n_boot: int = 10000) -> pd.DataFrame:
-    """:func:`paired_comparison` of every label in ``others`` against ``baseline``, one row each."""
-    check_generator(rng)
-    rows = [paired_comparison(table, metric, baseline, o, rng=rng, iteration=iteration, n_boot=n_boot)
-            for o in others]
-    out = pd.DataFrame(rows)
-    out.insert(1, "iteration", "last" if iteration is None else int(iteration))
-    return out
 
 
 def initial_grouping_quality(config: dict, seed: int, base_seed: int | None = None) -> dict:

@@ -1,6 +1,5 @@
 """Judging the claims by the frozen rules of data/claims.toml (hexlib.claims)."""
 
-
 import numpy as np
 import pandas as pd
 import pytest

@@ -5,17 +5,9 @@ import pandas as pd
 import pytest
 
 import hexlib.atlas as A
+from hexlib.comparisons import bands, final_summary, final_values, paired_differences
 from hexlib.optimize import RandomSearch, SearchSpace
-from hexlib.studies import (
-    SENSING,
-    confidence_band,
-    final_values,
-    initial_grouping_quality,
-    paired_comparison,
-    study_cell,
-    study_config,
-    summarise_final,
-)
+from hexlib.studies import SENSING, initial_grouping_quality, study_cell, study_config
 from hexlib.sweep import run_sweep
 
 
@@ -104,7 +96,8 @@ def test_clustering_on_families_beats_pso_on_synthetic(syn_pool):
     configs = [study_config(algorithm="pso", pool=syn_pool, n_robots=40, n_iter=30),
                study_config(algorithm="cpso", sensing="hidden", pool=syn_pool, n_robots=40, n_iter=30)]
     table = run_sweep(study_cell, configs, range(8), n_jobs=1, progress=False)
-    cmp = paired_comparison(table, "mean_deployed_mm_s", "pso", "cpso[hidden]", rng=np.random.default_rng(0))
+    cmp = paired_differences(table, [("pso", "cpso[hidden]")], "mean_deployed_mm_s", interval="bootstrap",
+                             rng=np.random.default_rng(0)).iloc[0]
     assert cmp["n_seeds"] == 8 and cmp["mean_diff"] > 0 and cmp["ci_lo"] > 0
 
 
@@ -122,28 +115,29 @@ def test_statistics_helpers():
     fv = final_values(t, "m")
     assert len(fv) == 20 and set(fv.columns) == {"label", "seed", "m"}
     assert np.allclose(fv[fv.label == "a"]["m"], 2 + 0.1 * np.arange(10))
-    band = confidence_band(t, "m")
+    band = bands(t, "m")
     row = band[(band.label == "a") & (band.iteration == 2)].iloc[0]
-    assert row["mean"] == pytest.approx(2.45) and row["lo"] < 2.45 < row["hi"] and row["count"] == 10
-    cmp = paired_comparison(t, "m", "a", "b", rng=np.random.default_rng(0))
+    assert row["mean"] == pytest.approx(2.45) and row["lo"] < 2.45 < row["hi"] and row["n_seeds"] == 10
+    cmp = paired_differences(t, [("a", "b")], "m", interval="bootstrap", rng=np.random.default_rng(0)).iloc[0]
     assert cmp["mean_diff"] == pytest.approx(1.0) and cmp["ci_lo"] == pytest.approx(1.0)
     assert cmp["prob_b_better"] == 1.0 and cmp["p_wilcoxon"] < 0.01
     assert 0.6 < cmp["prob_ci_lo"] < 1.0
-    s = summarise_final(t, ["m"])
+    s = final_summary(t, ["m"])
     assert s.set_index("label").loc["b", "m"] == pytest.approx(3.45)
     with pytest.raises(ValueError, match="metric"):
         final_values(t, "nope")
     with pytest.raises(ValueError, match="'c'"):
-        paired_comparison(t, "m", "a", "c", rng=np.random.default_rng(0))
+        paired_differences(t, [("a", "c")], "m")
     with pytest.raises(ValueError, match="iteration=7"):
         final_values(t, "m", iteration=7)
 
 
-def test_paired_comparison_detects_no_difference():
+def test_paired_differences_detect_no_difference():
     rng = np.random.default_rng(3)
     rows = [{"label": lab, "seed": s, "iteration": 0, "m": rng.normal()} for s in range(40) for lab in "ab"]
-    cmp = paired_comparison(pd.DataFrame(rows), "m", "a", "b", rng=np.random.default_rng(0))
-    assert cmp["ci_lo"] < 0 < cmp["ci_hi"] and cmp["p_ttest"] > 0.01
+    cmp = paired_differences(pd.DataFrame(rows), [("a", "b")], "m", interval="bootstrap",
+                             rng=np.random.default_rng(0)).iloc[0]
+    assert cmp["ci_lo"] < 0 < cmp["ci_hi"] and cmp["p_two_sided"] > 0.01
 
 
 def test_initial_grouping_quality_reproduces_the_run(syn_pool):

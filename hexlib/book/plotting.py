@@ -470,7 +470,7 @@ def plot_feature_heatmap(scan, ax=None, measure="z", value="abs_rho", leg_names=
 
 def plot_bands(band, ax=None, labels=None, value="mean", lo="lo", hi="hi", by="label", x="iteration",
                names=None, alpha=0.2):
-    """Mean over seeds with its confidence band, one line per ``by`` value (from ``studies.confidence_band``)."""
+    """Mean over seeds with its confidence band, one line per ``by`` value (from :func:`hexlib.comparisons.bands`)."""
     ax = _axes(ax)
     labels = list(dict.fromkeys(band[by])) if labels is None else list(labels)
     for i, lab in enumerate(labels):
