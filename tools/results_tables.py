@@ -160,23 +160,37 @@ def _band(row, col, nd=2):
 
 def findings_rows():
     rows = []
+    from hexlib.claims import CONTROL_ARMS, FIG10_SIZES, READING_ARMS, W_GROUPS
+    from hexlib.claimspec import arm_label
+
+    def against(table, a, arms, n, tag=""):
+        """'arm: +d [lo, hi]' for every arm's row b = arm_label(arm, n, tag) against label a (labels are
+        built, never parsed)."""
+        parts = []
+        for arm in arms:
+            sel = table[(table["a"] == a) & (table["b"] == arm_label(arm, n, tag))]
+            if len(sel):
+                parts.append(f"{arm}: {_diff(sel.iloc[0])[0]}")
+        return "; ".join(parts)
+
     c = _csv("13_controls_table1.csv")
     if c is not None:
-        for n in sorted({int(x.split("@")[1]) for x in c["a"] if x.startswith("pso@")}, reverse=True):
-            d = c[(c["a"] == f"pso@{n}")]
+        for n in FIG10_SIZES:
+            if not (c["a"] == arm_label("pso", n)).any():
+                continue
             rows.append((f"Which part of CPSO helps? (each variant − PSO, final swarm-mean speed, {n} robots, Table I)",
-                         "; ".join(f"{r['b'].split('@')[0]}: {_diff(r)[0]}" for _, r in d.iterrows()), "13"))
-            d = c[(c["a"] == f"cpso[random]@{n}")]
+                         against(c, arm_label("pso", n), ("cpso",) + CONTROL_ARMS, n), "13"))
             rows.append((f"… and each variant − CPSO with random groups of the same sizes ({n} robots)",
-                         "; ".join(f"{r['b'].split('@')[0]}: {_diff(r)[0]}" for _, r in d.iterrows()), "13"))
+                         against(c, arm_label("cpso[random]", n), ("cpso",) + CONTROL_ARMS[1:], n), "13"))
     w = _csv("13_w_group_search.csv")
     cb = _csv("13_controls_best_w.csv")
     if w is not None and cb is not None:
-        best = w.loc[w["mean_speed_mm_s"].idxmax(), "label"].split("=")[1]
-        big = max(int(x.split("@")[1].split(" ")[0]) for x in cb["a"] if x.startswith("pso@"))
-        d = cb[cb["a"] == f"pso@{big}"]
-        rows.append((f"… at the best group weight ({best}, chosen on separate swarms), {big} robots, − PSO",
-                     "; ".join(f"{r['b'].split('@')[0]}: {_diff(r)[0]}" for _, r in d.iterrows()), "13"))
+        means = w.set_index("label")["mean_speed_mm_s"]
+        best = max((x for x in W_GROUPS if arm_label("cpso", f"w={x:g}") in means.index),
+                   key=lambda x: means[arm_label("cpso", f"w={x:g}")])
+        big = next(n for n in FIG10_SIZES if (cb["a"] == arm_label("pso", n)).any())
+        rows.append((f"… at the best group weight ({best:g}, chosen on separate swarms), {big} robots, − PSO",
+                     against(cb, arm_label("pso", big), ("cpso",) + CONTROL_ARMS, big, f" (w {best:g})"), "13"))
     g = _csv("13_group_sizes.csv")
     rd = _csv("13_readings.csv")
     if g is not None and rd is not None:
@@ -186,10 +200,9 @@ def findings_rows():
                  f"{v['singletons'].mean():.1f} singletons" for lab, v in per.groupby(level=0, sort=False)]
         rows.append(("How do the readings of the clustering group 200 robots? (iteration 0, mean per swarm)",
                      "; ".join(parts), "13"))
-        big = max(int(x.split("@")[1]) for x in rd["a"])
-        d = rd[rd["a"] == f"pso@{big}"]
+        big = next(n for n in FIG10_SIZES if (rd["a"] == arm_label("pso", n)).any())
         rows.append((f"CPSO − PSO under each reading ({big} robots, final swarm-mean speed)",
-                     "; ".join(f"{r['b'].split('@')[0]}: {_diff(r)[0]}" for _, r in d.iterrows()), "13"))
+                     against(rd, arm_label("pso", big), ("cpso",) + READING_ARMS, big), "13"))
     ra = _csv("13_sa_pso_ratios.csv")
     if ra is not None:
         rows.append(("PSO / SA under the readings (50 robots; PSO iteration 19, SA after 100 trials)",
