@@ -1,4 +1,5 @@
-"""Analyses of a run (result methods, hexlib.statistics, the notebook tables), on cheap synthetic swarms."""
+"""Analyses of a run (result methods, the algorithms' own tables, hexlib.statistics, the notebook tables), on cheap
+synthetic swarms."""
 
 import numpy as np
 import pytest
@@ -12,6 +13,8 @@ from hexlib.optimize import (
     Sphere,
     TwoFamilySwarm,
 )
+from hexlib.optimize.annealing import acceptance_table
+from hexlib.optimize.cpso import cluster_table
 from hexlib.statistics import iterations_to_steady_state, sign_flips
 
 
@@ -46,14 +49,16 @@ def test_trajectory_summary_matches_history():
 
 def test_annealing_acceptance_agrees_with_the_optimizer():
     res = SimulatedAnnealing().run(Sphere(n_robots=5), 30, rng=np.random.default_rng(1), progress=False)
-    acc = res.annealing_acceptance()
+    acc = acceptance_table(res)
     np.testing.assert_array_equal(acc["accepted"], res.extra["n_accepted"])
     assert (acc["accepted_faster"] + acc["accepted_slower"] == acc["accepted"]).all()
     assert (acc["proposals"] == 29).all()
     assert (acc["last_accepted_step"] <= 29).all()
+    # a result of another algorithm is refused, naming it
     pso = ParticleSwarm().run(Sphere(n_robots=5), 3, rng=np.random.default_rng(1), progress=False)
-    with pytest.raises(ValueError):
-        pso.annealing_acceptance()
+    with pytest.raises(ValueError, match="needs a SimulatedAnnealing result, not ParticleSwarm"):
+        acceptance_table(pso)
+    assert not hasattr(res, "annealing_acceptance")  # SA's table lives in its module, not on the shared result
 
 
 def test_steady_state_per_robot_and_mean_speed_table():
@@ -73,13 +78,19 @@ def test_steady_state_per_robot_and_mean_speed_table():
 def test_cluster_table_has_one_row_per_robot_and_consistent_sizes():
     sw = TwoFamilySwarm(n_robots=24, rng=np.random.default_rng(3))
     res = ClusteredParticleSwarm(max_group=5).run(sw, 3, rng=np.random.default_rng(4), progress=False)
-    ct = res.cluster_table()
+    ct = cluster_table(res)
     assert len(ct) == 24 and ct["robot"].tolist() == list(range(24))
     np.testing.assert_array_equal(ct["group"], res.groups_)
     sizes = ct.groupby("group")["robot"].transform("size")
     np.testing.assert_array_equal(ct["group_size"], sizes)
     assert ct["group_size"].max() <= 5
     assert {"speed_mm_s", "feature", "speed_norm", "feature_norm"} <= set(ct.columns)
-    pso = ParticleSwarm().run(sw, 2, rng=np.random.default_rng(4), progress=False)
-    with pytest.raises(ValueError):
-        pso.cluster_table()
+    np.testing.assert_array_equal(cluster_table(res, iteration=0), ct)
+    with pytest.raises(ValueError, match="no clustering at iteration 2"):
+        cluster_table(res, iteration=2)
+    # a result of another algorithm is refused, naming it
+    for other in (ParticleSwarm(), SimulatedAnnealing()):
+        r = other.run(sw, 2, rng=np.random.default_rng(4), progress=False)
+        with pytest.raises(ValueError, match=f"only ClusteredParticleSwarm results have one, not {type(other).__name__}"):
+            cluster_table(r)
+    assert not hasattr(res, "cluster_table")

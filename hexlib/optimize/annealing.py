@@ -39,11 +39,12 @@ a one-robot swarm.
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from .._validation import check_choice, check_int, check_real
 from .base import BaseSwarmOptimizer, check_space
 
-__all__ = ["SimulatedAnnealing", "PROPOSALS"]
+__all__ = ["SimulatedAnnealing", "PROPOSALS", "acceptance_table"]
 
 PROPOSALS = ("local", "uniform")
 
@@ -163,3 +164,25 @@ class SimulatedAnnealing(BaseSwarmOptimizer):
                 "final_temperature": state.temp,
             },
         }
+
+
+def acceptance_table(result) -> pd.DataFrame:
+    """Per robot of a SimulatedAnnealing run: proposals, accepted steps, of which faster / slower than
+    the state they replaced, and the last accepted step.
+
+    Iteration 0 (the start point, recorded as accepted) is not a proposal and is not counted.
+    """
+    h = result.history
+    if "current_speed_mm_s" not in h.columns:
+        raise ValueError(f"acceptance_table needs a SimulatedAnnealing result, not {result.algorithm}")
+    rows = []
+    for r, g in h.sort_values(["robot", "iteration"]).groupby("robot", sort=True):
+        prev = g["current_speed_mm_s"].shift(1).to_numpy()[1:]
+        tried = g["speed_mm_s"].to_numpy()[1:]
+        acc = g["accepted"].to_numpy(dtype=bool, na_value=False)[1:]
+        its = g["iteration"].to_numpy()[1:]
+        faster = acc & (tried > prev)
+        rows.append({"robot": int(r), "proposals": int(acc.size), "accepted": int(acc.sum()),
+                     "accepted_faster": int(faster.sum()), "accepted_slower": int((acc & ~faster).sum()),
+                     "last_accepted_step": int(its[acc].max()) if acc.any() else 0})
+    return pd.DataFrame(rows)

@@ -44,7 +44,7 @@ from .clustering import LINKAGES, METHODS, NORMALIZATIONS, cluster_with_max_grou
 from .objective import SwarmObjective, as_objective
 from .pso import ParticleSwarm
 
-__all__ = ["ClusteredParticleSwarm", "GROUPINGS"]
+__all__ = ["ClusteredParticleSwarm", "GROUPINGS", "cluster_table"]
 
 GROUPINGS = ("cluster", "random", "swarm")
 
@@ -213,6 +213,23 @@ class ClusteredParticleSwarm(ParticleSwarm):
             "groups": state.labels.copy(),
             "clustering": pd.concat(state.clusterings, ignore_index=True),
         }
+
+
+def cluster_table(result, iteration=None) -> pd.DataFrame:
+    """The clustering of a ClusteredParticleSwarm run at one iteration (default: the first) as robot,
+    group, group_size, speed_mm_s, feature (raw value of the sensing feature) and the normalised inputs."""
+    df = result.clustering_
+    if df is None:
+        raise ValueError(f"no clustering recorded (only ClusteredParticleSwarm results have one, not {result.algorithm})")
+    it = df["iteration"].min() if iteration is None else iteration
+    d = df[df["iteration"] == it].sort_values("robot").reset_index(drop=True)
+    if d.empty:
+        raise ValueError(f"no clustering at iteration {it}")
+    size = d.groupby("group")["robot"].transform("size")
+    out = d[["robot", "group"]].copy()
+    out["group_size"] = size.to_numpy()
+    rest = [c for c in d.columns if c not in ("iteration", "robot", "group")]
+    return pd.concat([out, d[rest]], axis=1)
 
 
 def _impute_missing(speed, feature):

@@ -1,4 +1,11 @@
-"""One result type for every swarm optimizer (in the spirit of scipy's OptimizeResult)."""
+"""One result type for every swarm optimizer (in the spirit of scipy's OptimizeResult).
+
+What every run has is here: the history, the bests, and the analyses that read any history. What
+only one algorithm records (its own history columns, ``extra`` keys, CPSO's ``groups_`` and
+``clustering_``) is read by functions of that algorithm's module, as scipy keeps method-specific
+outputs as keys of its one OptimizeResult rather than methods of it:
+:func:`hexlib.optimize.annealing.acceptance_table`, :func:`hexlib.optimize.cpso.cluster_table`.
+"""
 
 from __future__ import annotations
 
@@ -142,43 +149,6 @@ class SwarmOptimizationResult:
                          "max_freq_step_hz": float(np.abs(np.diff(g["frequency_hz"].to_numpy())).max(initial=0.0)),
                          "max_duty_step": float(np.abs(np.diff(g["duty_cycle"].to_numpy())).max(initial=0.0))})
         return pd.DataFrame(rows)
-
-    def annealing_acceptance(self) -> pd.DataFrame:
-        """Simulated Annealing runs: per robot, proposals, accepted steps, of which faster / slower than
-        the state they replaced, and the last accepted step.
-
-        Iteration 0 (the start point, recorded as accepted) is not a proposal and is not counted.
-        """
-        h = self.history
-        if "current_speed_mm_s" not in h.columns:
-            raise ValueError(f"annealing_acceptance needs a SimulatedAnnealing result, not {self.algorithm}")
-        rows = []
-        for r, g in h.sort_values(["robot", "iteration"]).groupby("robot", sort=True):
-            prev = g["current_speed_mm_s"].shift(1).to_numpy()[1:]
-            tried = g["speed_mm_s"].to_numpy()[1:]
-            acc = g["accepted"].to_numpy(dtype=bool, na_value=False)[1:]
-            its = g["iteration"].to_numpy()[1:]
-            faster = acc & (tried > prev)
-            rows.append({"robot": int(r), "proposals": int(acc.size), "accepted": int(acc.sum()),
-                         "accepted_faster": int(faster.sum()), "accepted_slower": int((acc & ~faster).sum()),
-                         "last_accepted_step": int(its[acc].max()) if acc.any() else 0})
-        return pd.DataFrame(rows)
-
-    def cluster_table(self, iteration=None) -> pd.DataFrame:
-        """Clustered PSO runs: the clustering of one iteration (default: the first) as robot, group,
-        group_size, speed_mm_s, feature (raw value of the sensing feature) and the normalised inputs."""
-        df = self.clustering_
-        if df is None:
-            raise ValueError(f"no clustering recorded (only ClusteredParticleSwarm results have one, not {self.algorithm})")
-        it = df["iteration"].min() if iteration is None else iteration
-        d = df[df["iteration"] == it].sort_values("robot").reset_index(drop=True)
-        if d.empty:
-            raise ValueError(f"no clustering at iteration {it}")
-        size = d.groupby("group")["robot"].transform("size")
-        out = d[["robot", "group"]].copy()
-        out["group_size"] = size.to_numpy()
-        rest = [c for c in d.columns if c not in ("iteration", "robot", "group")]
-        return pd.concat([out, d[rest]], axis=1)
 
     def __repr__(self):
         return (
