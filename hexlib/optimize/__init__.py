@@ -13,6 +13,9 @@ hooks (one iteration = one trial per robot):
   ``max_group`` robots plus a group-best attraction;
 * :class:`RandomSearch` - uniform random trials, the floor of the studies (not in the paper).
 
+PSO and CPSO share one velocity update and differ only in their neighbourhood, an object of
+:mod:`hexlib.optimize.topology` (global best, clustered groups).
+
 All return a :class:`SwarmOptimizationResult`. The simulator is only imported when a
 :class:`RobotSwarmObjective` is evaluated.
 """

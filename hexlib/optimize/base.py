@@ -173,7 +173,7 @@ class BaseSwarmOptimizer:
         """Return the (n, 2) physical positions to try at iteration ``k >= 1``."""
         raise NotImplementedError
 
-    def _needs_feature(self, iteration):
+    def _needs_feature(self, state, iteration):
         """Whether the evaluation of ``iteration`` must measure the sensing feature."""
         return False
 

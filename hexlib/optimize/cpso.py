@@ -13,6 +13,12 @@ where ``b_G(i)`` is the personal-best position of the fastest member (by persona
 best speed) of robot ``i``'s group; ``r3`` is drawn like ``r1, r2`` (per robot, per
 dimension, unit coordinates).
 
+CPSO is PSO with another neighbourhood: :class:`ClusteredParticleSwarm` is
+:class:`~hexlib.optimize.pso.ParticleSwarm` whose run uses the clustered-group topology
+(:class:`~hexlib.optimize.topology.ClusteredGroups`, where the groups are formed and the group
+term is made) instead of the global best; this class holds the configuration and gives the run
+its sensing feature.
+
 Re-clustering (the paper's future-work variant): with ``recluster_every = k`` the
 swarm is clustered again on the measurements of every iteration that is a multiple
 of ``k``; personal bests are kept, group bests are recomputed from the new members.
@@ -40,13 +46,12 @@ import numpy as np
 import pandas as pd
 
 from .._validation import check_choice, check_int, check_real
-from .clustering import LINKAGES, METHODS, NORMALIZATIONS, cluster_with_max_group
+from .clustering import LINKAGES, METHODS, NORMALIZATIONS
 from .objective import SwarmObjective, as_objective
 from .pso import ParticleSwarm
+from .topology import GROUPINGS, ClusteredGroups
 
 __all__ = ["ClusteredParticleSwarm", "GROUPINGS", "cluster_table"]
-
-GROUPINGS = ("cluster", "random", "swarm")
 
 
 class ClusteredParticleSwarm(ParticleSwarm):
@@ -144,75 +149,24 @@ class ClusteredParticleSwarm(ParticleSwarm):
             )
         return objective
 
-    # hooks ------------------------------------------------------------------
-    def _start(self, state, x0, rng):
-        state.labels = None
-        state.clusterings = []
-        return super()._start(state, x0, rng)
-
-    def _is_cluster_iteration(self, iteration):
-        if iteration == 0:
-            return True
-        return self.recluster_every is not None and iteration % self.recluster_every == 0
-
-    def _needs_feature(self, iteration):
-        return self._is_cluster_iteration(iteration)
-
-    def _after_evaluation(self, state, iteration, ev, best_v, best_u):
-        if self._is_cluster_iteration(iteration):
-            speed, feature = _impute_missing(ev.speed_mm_s, ev.feature)
-            details = cluster_with_max_group(
-                (speed, feature),
-                w_speed=self.w_sp,
-                w_sensing=self.w_ss,
-                max_group=self.max_group,
-                linkage=self.linkage,
-                n_clusters=self.n_clusters,
-                distance_threshold=self.distance_threshold,
-                normalize=self.normalize,
-                method=self.cluster_method,
-                pack=self.pack,
-                return_details=True,
-            )
-            if self.grouping == "cluster":
-                state.labels = details.labels
-            elif self.grouping == "random":  # same group sizes, members by a random permutation
-                state.labels = details.labels[state.rng.permutation(details.labels.shape[0])]
-            else:
-                state.labels = np.zeros(details.labels.shape[0], dtype=np.int64)
-            feat = np.asarray(feature, dtype=float)
-            feat = feat[:, None] if feat.ndim == 1 else feat
-            n = ev.speed_mm_s.shape[0]
-            rec = {
-                "iteration": np.full(n, iteration, dtype=np.int64),
-                "robot": np.arange(n, dtype=np.int64),
-                "speed_mm_s": speed,
-            }
-            for j in range(feat.shape[1]):
-                suffix = "" if feat.shape[1] == 1 else f"_{j}"
-                rec[f"feature{suffix}"] = feat[:, j]
-            rec["speed_norm"] = details.normalized[:, 0]
-            for j in range(feat.shape[1]):
-                suffix = "" if feat.shape[1] == 1 else f"_{j}"
-                rec[f"feature_norm{suffix}"] = details.normalized[:, 1 + j]
-            rec["group"] = state.labels
-            state.clusterings.append(pd.DataFrame(rec))
-        return state.labels
-
-    def _extra_attraction(self, state, rng, u, best_v, best_u):
-        labels = state.labels
-        leader = np.empty(labels.shape[0], dtype=np.int64)
-        for gid in np.unique(labels):
-            members = np.flatnonzero(labels == gid)
-            leader[members] = members[int(np.argmax(best_v[members]))]
-        r3 = self._random_factor(rng, u.shape[0])
-        return self.w_group * r3 * (best_u[leader] - u)
-
-    def _finish(self, state):
-        return {
-            "groups": state.labels.copy(),
-            "clustering": pd.concat(state.clusterings, ignore_index=True),
-        }
+    def _topology(self):
+        """The clustered-group neighbourhood of a run (:class:`~hexlib.optimize.topology.ClusteredGroups`)."""
+        return ClusteredGroups(
+            self.w_swarm,
+            self.w_self,
+            self.w_group,
+            grouping=self.grouping,
+            recluster_every=self.recluster_every,
+            w_speed=self.w_sp,
+            w_sensing=self.w_ss,
+            max_group=self.max_group,
+            linkage=self.linkage,
+            n_clusters=self.n_clusters,
+            distance_threshold=self.distance_threshold,
+            normalize=self.normalize,
+            method=self.cluster_method,
+            pack=self.pack,
+        )
 
 
 def cluster_table(result, iteration=None) -> pd.DataFrame:
@@ -230,23 +184,3 @@ def cluster_table(result, iteration=None) -> pd.DataFrame:
     out["group_size"] = size.to_numpy()
     rest = [c for c in d.columns if c not in ("iteration", "robot", "group")]
     return pd.concat([out, d[rest]], axis=1)
-
-
-def _impute_missing(speed, feature):
-    """A robot without a measured speed or feature clusters at the median of the measured robots
-    (hexlib.optimize.session); measured values pass unchanged (the same arrays when none is missing)."""
-    speed = np.asarray(speed, dtype=float)
-    feature = None if feature is None else np.asarray(feature, dtype=float)
-    bad = ~np.isfinite(speed)
-    if feature is not None:
-        fbad = ~np.isfinite(feature) if feature.ndim == 1 else ~np.isfinite(feature).all(axis=1)
-        bad = bad | fbad
-    if not bad.any():
-        return speed, feature
-    if bad.all():
-        raise ValueError("no robot of this clustering iteration was measured (speed and feature): nothing to cluster on")
-    speed = np.where(bad, np.median(speed[~bad]), speed)
-    if feature is not None:
-        med = np.median(feature[~bad], axis=0)
-        feature = np.where(bad if feature.ndim == 1 else bad[:, None], med, feature)
-    return speed, feature

@@ -26,6 +26,13 @@ Choices made here:
 * Positions leaving the box follow the search space's boundary rule (reflect flips
   the velocity component, clip zeroes it).
 
+Neighbourhood. Whom a robot is attracted to is the swarm's topology
+(:mod:`hexlib.optimize.topology`), one object per run made by :meth:`ParticleSwarm._topology`;
+this class owns the rest of the update (inertia, the random factors, ``v_max``, the boundary).
+PSO's topology is :class:`~hexlib.optimize.topology.GlobalBest` (the two terms above); CPSO
+(:mod:`hexlib.optimize.cpso`) is this optimiser with the clustered-group topology, which adds
+the group term of eq. (7).
+
 Defaults are Table I: ``w_swarm = 0.4``, ``w_self = 0.2``, ``w_inertia = 0.1``.
 """
 
@@ -35,6 +42,7 @@ import numpy as np
 
 from .._validation import check_choice, check_real
 from .base import BaseSwarmOptimizer, check_space
+from .topology import GlobalBest
 
 __all__ = ["ParticleSwarm", "RAND_MODES"]
 
@@ -71,33 +79,27 @@ class ParticleSwarm(BaseSwarmOptimizer):
         """r in eq. (5): (n, 2) per-dimension draws or (n, 1) scalars broadcast over both dimensions."""
         return rng.random((n, 2) if self.rand == "per_dimension" else (n, 1))
 
-    # hooks for CPSO (the group labels and clusterings live on the run state) ----
-    def _after_evaluation(self, state, iteration, ev, best_v, best_u):
-        """Called after each evaluation; returns the group labels or None."""
-        return None
-
-    def _extra_attraction(self, state, rng, u, best_v, best_u):
-        return 0.0
+    def _topology(self):
+        """The neighbourhood of a run (:mod:`hexlib.optimize.topology`); PSO's is the global best."""
+        return GlobalBest(self.w_swarm, self.w_self)
 
     # run-loop hooks -----------------------------------------------------------
     def _start(self, state, x0, rng):
+        state.topology = self._topology()  # one per run: it holds the run's groups (CPSO)
         state.u = self.space.to_unit(x0)  # positions and velocities in unit coordinates
         state.vel = np.zeros_like(state.u)
         return x0
 
+    def _needs_feature(self, state, iteration):
+        return state.topology.needs_feature(iteration)
+
     def _propose(self, state, k, rng):
         space = self.space
-        n = state.n_robots
-        u, vel, best_v, best_u = state.u, state.vel, state.best_speed, state.best_u
-        g = best_u[int(np.argmax(best_v))]
-        r1 = self._random_factor(rng, n)
-        r2 = self._random_factor(rng, n)
-        vel = (
-            self.w_inertia * vel
-            + self.w_swarm * r1 * (g[None, :] - u)
-            + self.w_self * r2 * (best_u - u)
-            + self._extra_attraction(state, rng, u, best_v, best_u)
-        )
+        u = state.u
+        vel = self.w_inertia * state.vel
+        # one random factor per term, drawn in the order of the terms (eq. 5: r1, r2; eq. 7: r3)
+        for weight, target in state.topology.attractors(state.best_speed, state.best_u):
+            vel = vel + weight * self._random_factor(rng, state.n_robots) * (target - u)
         if self.v_max is not None:
             vel = np.clip(vel, -self.v_max, self.v_max)
         vel = np.where(space.active, vel, 0.0)
@@ -109,4 +111,7 @@ class ParticleSwarm(BaseSwarmOptimizer):
             state.best_u = state.u.copy()
         else:
             state.best_u = np.where(state.improved[:, None], state.u, state.best_u)
-        return {"group": self._after_evaluation(state, k, ev, state.best_speed, state.best_u)}
+        return {"group": state.topology.update(k, ev, rng)}
+
+    def _finish(self, state):
+        return state.topology.result_fields()

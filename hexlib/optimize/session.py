@@ -84,7 +84,7 @@ class RunState:
     The loop owns ``n_robots``, ``n_iterations``, ``rng`` and the personal
     bests (``best_speed``, ``best_x``, and ``improved``: which robots improved at the latest
     evaluation); the hooks keep their own state as further attributes (PSO's unit
-    positions and velocities, SA's chain, the optuna studies, ...).
+    positions and velocities and the swarm's topology, SA's chain, the optuna studies, ...).
     """
 
     def __init__(self, n_robots, n_iterations, rng):
@@ -139,7 +139,7 @@ class SwarmSession:
     @property
     def needs_feature(self) -> bool:
         """Whether this iteration's trials must report the sensing feature (CPSO clustering iterations)."""
-        return bool(self.optimizer._needs_feature(self.iteration))
+        return bool(self.optimizer._needs_feature(self.state, self.iteration))
 
     def positions(self) -> np.ndarray:
         """(n_robots, 2) settings of the current iteration (proposed on first use)."""
