@@ -94,3 +94,12 @@ def test_empty_clustering_is_refused():
     topo = ClusteredGroups(0.4, 0.2, 0.8)
     with pytest.raises(ValueError, match="nothing to cluster on"):
         topo.update(0, Evaluation(speed_mm_s=np.full(3, -np.inf), feature=np.full(3, np.nan)), None)
+
+
+def test_a_hand_built_topology_refuses_an_unknown_grouping():
+    from types import SimpleNamespace
+
+    topo = ClusteredGroups(0.4, 0.2, 0.8, grouping="bogus", max_group=2)
+    ev = SimpleNamespace(speed_mm_s=np.array([1.0, 2.0, 3.0, 4.0]), feature=np.array([[0.0], [1.0], [0.0], [1.0]]))
+    with pytest.raises(ValueError, match="grouping='bogus'"):
+        topo.update(0, ev, np.random.default_rng(0))

@@ -116,8 +116,10 @@ class ClusteredGroups(GlobalBest):
                 self.labels = details.labels
             elif self.grouping == "random":  # same group sizes, members by a random permutation
                 self.labels = details.labels[rng.permutation(details.labels.shape[0])]
-            else:
+            elif self.grouping == "swarm":
                 self.labels = np.zeros(details.labels.shape[0], dtype=np.int64)
+            else:  # CPSO checks its grouping; a hand-built topology is checked here, never guessed
+                raise ValueError(f"grouping={self.grouping!r}: valid values are {list(GROUPINGS)}")
             self.records.append(_clustering_record(iteration, speed, feature, details.normalized, self.labels))
         return self.labels
 
