@@ -6,13 +6,17 @@
   sizes and write under ``build/smoke/`` instead of over the committed full-scale outputs;
 * :func:`report_outputs` - the size-independent check nbval compares: which of the notebook's
   figures and CSV files this run wrote;
-* :func:`output_writers` - ``save(fig, name)`` and ``save_csv(df, name)`` into the notebook's folders.
+* :func:`output_writers` - ``save(fig, name)`` and ``save_csv(df, name)`` into the notebook's folders;
+* :meth:`NotebookRun.overlap_report` - how many robots the swarms of a study share, the table each
+  atlas-study notebook opens with.
 """
 
 from __future__ import annotations
 
 import os
 import time
+from collections.abc import Mapping
+from numbers import Integral
 from pathlib import Path
 
 __all__ = ["setup", "NotebookRun", "smoke_mode", "report_outputs", "output_writers", "SMOKE_ENV"]
@@ -87,6 +91,27 @@ class NotebookRun:
     def report_outputs(self) -> None:
         """:func:`report_outputs` of this notebook's prefix and folders since :func:`setup`."""
         report_outputs(self.prefix, self.results_dir, self.fig_dir, since=self.started_wall)
+
+    def overlap_report(self, pools, n_robots, seeds):
+        """How independent the swarms of this notebook's study are: one :func:`hexlib.studies.swarm_overlap`
+        row per pool, swarm size and seed set, saved as ``{prefix}swarm_overlap.csv`` and returned.
+
+        ``pools``: a pool name or a list of them; ``n_robots``: a swarm size or a list of sizes; ``seeds``:
+        the study's seeds, or a mapping stage name -> seeds (the rows then end with a ``stage`` column).
+        Rows run over pools, then sizes, then seed sets.
+        """
+        import pandas as pd
+
+        from ..studies import swarm_overlap
+
+        pools = [pools] if isinstance(pools, str) else list(pools)
+        sizes = [n_robots] if isinstance(n_robots, Integral) else list(n_robots)
+        stages = [(k, list(v)) for k, v in seeds.items()] if isinstance(seeds, Mapping) else [(None, list(seeds))]
+        rows = [swarm_overlap(p, n, s) if stage is None else dict(swarm_overlap(p, n, s), stage=stage)
+                for p in pools for n in sizes for stage, s in stages]
+        table = pd.DataFrame(rows)
+        self.save_csv(table, f"{self.prefix}swarm_overlap.csv")
+        return table
 
 
 def setup(prefix: str, fig_dir, results_dir, *, precision: int = 3, max_colwidth: int | None = None) -> NotebookRun:

@@ -1,0 +1,252 @@
+"""Studies, tables, figures and headline texts of the atlas-study notebooks (notebook layer).
+
+Every study runs :func:`hexlib.studies.run_study` on tabulated robots; the functions here build its
+configurations, summarise and pair its runs, draw its figure and write its headline numbers, one
+section per notebook:
+
+* 07 statistics and ceiling: :func:`ceilings`, :func:`pool_text`, :func:`oracle_figure`,
+  :func:`fidelity_summary`, :func:`fidelity_text`, :func:`algorithm_runs`, :func:`statistics_summary`,
+  :func:`statistics_paired`, :func:`statistics_figure`, :func:`paired_figure`, :func:`simulator_check`,
+  :func:`large_paired`, :func:`large_figure`, :func:`statistics_headline`.
+
+Tables keep the column names of :mod:`hexlib.studies`; figures are returned for the notebook to save,
+texts for it to print. The ``*_COLUMNS`` lists name the columns a notebook writes to its runs CSV, the
+``*_SHOWN`` lists those it displays.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from scipy.stats import spearmanr
+
+from .. import studies as st
+from ..atlas import atlas_digest, load_atlas
+from ..sweep import run_sweep
+from . import plotting as hp
+
+__all__ = ["runs_text"]
+
+
+# ============================================================================ shared by several notebooks
+def runs_text(table: pd.DataFrame) -> str:
+    """How many runs (label x seed) and rows a study table holds, and its labels in study order."""
+    labels = list(dict.fromkeys(table["label"]))
+    return f"{table.groupby(['label', 'seed']).ngroups} runs, {len(table)} rows; labels {labels}"
+
+
+def _interval(r) -> str:
+    """A paired row's mean difference and bootstrap interval, signed."""
+    return f"{r['mean_diff']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]"
+
+
+def _n_seeds(table: pd.DataFrame) -> int:
+    """The number of swarms (seeds) a study table holds."""
+    return table["seed"].nunique()
+
+
+# ============================================================================ 07 statistics and ceiling
+__all__ += ["ALGORITHM_NAMES", "CONFIG_COLUMNS", "SUMMARY_SHOWN", "PAIRED_SHOWN", "LARGE_COLUMNS", "LARGE_PAIRED_SHOWN",
+            "ceilings", "pool_text", "oracle_figure", "fidelity_summary", "fidelity_text", "algorithm_runs",
+            "statistics_summary", "statistics_paired", "statistics_figure", "paired_figure", "simulator_check",
+            "large_paired", "large_figure", "statistics_headline"]
+
+#: how notebook 07's figures name its study labels
+ALGORITHM_NAMES = {"pso": "PSO", "cpso[feature]": "CPSO (speed + feature)", "sa": "SA (per robot)",
+                   "random": "random search", "individual": "Individual (eq. 1)", "population": "Population (eq. 2)"}
+#: configuration columns that are the same in every row of notebook 07's main study (left out of its CSV)
+CONFIG_COLUMNS = ["pool", "n_robots", "n_iter", "noise_mm_s", "w_swarm", "w_self", "w_inertia", "w_group", "max_group",
+                  "recluster_every", "sensing"]
+SUMMARY_SHOWN = ["mean_speed_mm_s", "mean_speed_mm_s_lo", "mean_speed_mm_s_hi", "mean_deployed_mm_s", "frac_oracle",
+                 "frac_oracle_lo", "frac_oracle_hi", "mean_regret_mm_s", "n_seeds"]
+PAIRED_SHOWN = ["metric", "iteration", "a", "b", "mean_a", "mean_b", "mean_diff", "ci_lo", "ci_hi", "p_wilcoxon",
+                "prob_b_better", "prob_ci_lo", "prob_ci_hi"]
+LARGE_COLUMNS = ["label", "seed", "iteration", "mean_speed_mm_s", "mean_deployed_mm_s", "frac_oracle", "n_groups"]
+LARGE_PAIRED_SHOWN = ["metric", "iteration", "mean_a", "mean_b", "mean_diff", "ci_lo", "ci_hi", "p_wilcoxon",
+                      "prob_b_better"]
+
+
+def ceilings(pools) -> pd.DataFrame:
+    """Two ceilings per pool: the mean of every robot's own best speed (``oracle_mean_mm_s``, what
+    per-robot optimisation could reach) and the best single setting shared by all robots."""
+    rows = []
+    for pool in pools:
+        a = load_atlas(pool)
+        shared, f_sh, d_sh = a.best_shared(a.valid_robots)
+        rows.append({"pool": pool, "robots": int(a.valid.sum()), "oracle_mean_mm_s": a.oracle_speed_mm_s(a.valid_robots).mean(),
+                     "best_shared_mm_s": shared, "best_shared_frequency_hz": f_sh, "best_shared_duty_cycle": d_sh})
+    return pd.DataFrame(rows)
+
+
+def pool_text(atlas) -> str:
+    """The pool in three lines: its size and grid, its robots' oracle speeds, and the mean over all grid
+    nodes (what a random trial gives on average)."""
+    oracle = atlas.oracle_speed_mm_s(atlas.valid_robots)
+    grid_mean = atlas.speed_mm_s[atlas.valid].mean()
+    return "\n".join([
+        f"pool {atlas.pool}: {atlas.n_robots} robots, {atlas.valid.sum()} valid, diversity {atlas.diversity}, "
+        f"grid {atlas.frequency_hz.size} x {atlas.duty_cycle.size}, data digest {atlas_digest(atlas)}",
+        f"oracle speed over the pool: mean {oracle.mean():.2f}, median {np.median(oracle):.2f}, "
+        f"min {oracle.min():.2f}, max {oracle.max():.2f} mm/s; {np.mean(oracle < 1):.0%} of robots below 1 mm/s",
+        f"mean speed over all grid nodes (what a random trial gives on average): {grid_mean:.2f} mm/s",
+    ])
+
+
+def oracle_figure(atlas):
+    """(a) histogram of the robots' oracle speeds; (b) where their best nodes lie, coloured by speed."""
+    oracle = atlas.oracle_speed_mm_s(atlas.valid_robots)
+    best = atlas.oracle_params(atlas.valid_robots)
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4))
+    ax0.hist(oracle, bins=30, color="0.4")
+    ax0.set_xlabel("oracle (best tabulated) speed (mm/s)")
+    ax0.set_ylabel("robots")
+    ax0.set_title("(a) each robot's ceiling", fontsize="medium")
+    sc = ax1.scatter(best[:, 0], best[:, 1], c=oracle, s=18, cmap="viridis")
+    fig.colorbar(sc, ax=ax1, label="oracle speed (mm/s)")
+    ax1.set_xlabel("frequency of the best node (Hz)")
+    ax1.set_ylabel("duty cycle of the best node")
+    ax1.set_title("(b) where the ceilings are (colour: oracle speed)", fontsize="medium")
+    return fig
+
+
+def fidelity_summary(fid: pd.DataFrame) -> dict:
+    """Errors of a :func:`hexlib.atlas.fidelity_check` table (atlas - simulator, mm/s), the Spearman rho of
+    the two speeds and the spread of the simulated speeds."""
+    v_sim, v_atl, err = (fid[c].to_numpy() for c in ("simulated_mm_s", "atlas_mm_s", "error_mm_s"))
+    return {"n_points": len(fid), "median_abs_error_mm_s": float(np.median(np.abs(err))),
+            "mean_abs_error_mm_s": np.abs(err).mean(), "max_abs_error_mm_s": np.abs(err).max(),
+            "spearman_rho": spearmanr(v_sim, v_atl).statistic, "simulated_mean_mm_s": v_sim.mean(),
+            "simulated_sd_mm_s": v_sim.std()}
+
+
+def fidelity_text(fid: pd.DataFrame) -> str:
+    """:func:`fidelity_summary` in one line."""
+    s = fidelity_summary(fid)
+    return (f"{s['n_points']} off-grid points: median |error| {s['median_abs_error_mm_s']:.3f} mm/s, mean |error| "
+            f"{s['mean_abs_error_mm_s']:.3f}, max {s['max_abs_error_mm_s']:.2f}; Spearman rho {s['spearman_rho']:.3f}; "
+            f"simulated speeds: mean {s['simulated_mean_mm_s']:.2f}, sd {s['simulated_sd_mm_s']:.2f} mm/s")
+
+
+def _algorithm_configs(algorithms, pool, n_robots, n_iter):
+    return [dict(algorithm=a, pool=pool, n_robots=n_robots, n_iter=n_iter) for a in algorithms]
+
+
+def algorithm_runs(algorithms, seeds, *, pool, n_robots, n_iter, n_jobs) -> pd.DataFrame:
+    """Every algorithm (library defaults: Table I weights) on the same swarms and starts, one run per seed."""
+    return st.run_study(_algorithm_configs(algorithms, pool, n_robots, n_iter), seeds, n_jobs=n_jobs)
+
+
+def statistics_summary(table: pd.DataFrame, report_iter: int) -> pd.DataFrame:
+    """Final mean and interval of the four scores per label, plus the mean speed at ``report_iter``
+    (column ``mean_speed_iter10_mm_s``: the paper reads its curves near iteration 10)."""
+    metrics = ["mean_speed_mm_s", "mean_deployed_mm_s", "frac_oracle", "mean_regret_mm_s"]
+    summary = st.summarise_final(table, metrics)
+    summary["mean_speed_iter10_mm_s"] = summary["label"].map(
+        st.final_values(table, "mean_speed_mm_s", report_iter).groupby("label")["mean_speed_mm_s"].mean())
+    return summary
+
+
+def statistics_paired(table: pd.DataFrame, report_iter: int, rng: np.random.Generator) -> pd.DataFrame:
+    """Notebook 07's paired comparisons: CPSO against PSO on the paper's curve (at ``report_iter`` and at
+    the end) and on what the robots are left with, and the fractions of the oracle of random search, PSO,
+    CPSO and SA against each other."""
+    pairs = [("mean_speed_mm_s", "pso", "cpso[feature]", report_iter),
+             ("mean_speed_mm_s", "pso", "cpso[feature]", None),
+             ("mean_deployed_mm_s", "pso", "cpso[feature]", None),
+             ("frac_oracle", "pso", "cpso[feature]", None),
+             ("frac_oracle", "random", "pso", None),
+             ("frac_oracle", "random", "cpso[feature]", None),
+             ("frac_oracle", "pso", "sa", None),
+             ("frac_oracle", "random", "sa", None)]
+    return pd.concat([st.paired_table(table, m, a, [b], rng=rng, iteration=it) for m, a, b, it in pairs],
+                     ignore_index=True)
+
+
+def statistics_figure(table: pd.DataFrame):
+    """(a) the paper's curve (mean speed of the current trials) and (b) the deployed fraction of the
+    oracle per iteration, every algorithm with its 95 % band over the swarms."""
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 5))
+    hp.plot_bands(st.confidence_band(table, "mean_speed_mm_s"), ax=ax0, names=ALGORITHM_NAMES)
+    ax0.set_ylabel("mean speed of the current trials (mm/s)")
+    ax0.set_title(f"(a) the paper's curve: mean speed per iteration, 95 % CI over {_n_seeds(table)} swarms",
+                  fontsize="medium")
+    hp.plot_bands(st.confidence_band(table, "frac_oracle"), ax=ax1, names=ALGORITHM_NAMES)
+    ax1.set_xlabel("trials per robot - 1 (iteration)")
+    ax1.set_ylabel("deployed speed / oracle speed")
+    ax1.set_title("(b) what the swarm would walk at if stopped now, as a fraction of the oracle", fontsize="medium")
+    ax1.axhline(1.0, color="k", lw=0.8)
+    ax1.set_ylim(0, 1.45)
+    ax1.legend(fontsize="small", loc="upper center", ncol=3)  # above the oracle line at 1, off the curves
+    return fig
+
+
+def paired_figure(paired: pd.DataFrame):
+    """The paired differences of the final fraction of the oracle (:func:`statistics_paired`), with CIs."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    sub = paired[paired["metric"] == "frac_oracle"].copy()
+    names = ALGORITHM_NAMES
+    sub["name"] = [f"{names.get(b, b)} - {names.get(a, a)}" for a, b in zip(sub["a"], sub["b"])]
+    hp.plot_paired_differences(sub, ax=ax, label_col="name", xlabel="paired difference of deployed / oracle (final)")
+    ax.set_title(f"paired differences over {sub['n_seeds'].max()} swarms, 95 % bootstrap CI", fontsize="medium")
+    return fig
+
+
+def simulator_check(pool: str, *, n_robots: int, n_iter: int, seeds) -> pd.DataFrame:
+    """PSO and random search on the same swarms and starts twice, with every trial a full simulation
+    (:func:`hexlib.studies.simulator_cell`) and on the atlas; their scores at the last iteration."""
+    configs = _algorithm_configs(("pso", "random"), pool, n_robots, n_iter)
+    sim_tab = run_sweep(st.simulator_cell, [st.study_config(**c) for c in configs], seeds, n_jobs=1, progress=False)
+    atl_tab = st.run_study(configs, seeds, n_jobs=1, progress=False)
+    last_it = n_iter - 1
+    return pd.concat([t[t["iteration"] == last_it].assign(objective=name) for name, t in
+                      (("simulator", sim_tab), ("atlas", atl_tab))])[["objective", "label", "seed", "frac_oracle",
+                                                                       "mean_norm_score", "mean_speed_mm_s"]]
+
+
+def large_paired(large: pd.DataFrame, report_iter: int, rng: np.random.Generator) -> pd.DataFrame:
+    """CPSO - PSO on the large swarms: the mean speed at ``report_iter`` and at the end, the final fraction
+    of the oracle; a first column names the swarm size."""
+    paired = pd.concat([st.paired_table(large, m, "pso", ["cpso[feature]"], rng=rng, iteration=it)
+                        for m, it in (("mean_speed_mm_s", report_iter), ("mean_speed_mm_s", None),
+                                      ("frac_oracle", None))], ignore_index=True)
+    paired.insert(0, "n_robots", large["n_robots"].iloc[0])
+    return paired
+
+
+def large_figure(large: pd.DataFrame):
+    """PSO and CPSO mean speed per iteration on the large swarms, with 95 % bands."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    hp.plot_bands(st.confidence_band(large, "mean_speed_mm_s"), ax=ax, names=ALGORITHM_NAMES)
+    ax.set_ylabel("mean speed of the current trials (mm/s)")
+    ax.set_title(f"{large['n_robots'].iloc[0]}-robot swarms, 95 % CI over {_n_seeds(large)} runs", fontsize="medium")
+    return fig
+
+
+def statistics_headline(table, summary, paired, fid, cmp_sim, paired_large, *, sim_n_iter: int) -> str:
+    """Notebook 07's headline numbers: the design (read from the main study ``table``), the atlas's
+    fidelity, every label's final scores, every paired difference, the simulator check (``sim_n_iter``
+    trials per robot) and the large swarms."""
+    S = summary.set_index("label")
+    P = paired.set_index(["metric", "a", "b", "iteration"])
+    first = table.iloc[0]
+    lines = [f"{_n_seeds(table)} swarms of {first['n_robots']} robots from pool {first['pool']}, {first['n_iter']} "
+             "trials per robot"]
+    fs = fidelity_summary(fid)
+    lines.append(f"atlas vs simulator off grid: median |error| {fs['median_abs_error_mm_s']:.2f} mm/s, "
+                 f"Spearman {fs['spearman_rho']:.2f}")
+    for lab in dict.fromkeys(table["label"]):
+        r = S.loc[lab]
+        lines.append(f"{lab:>14}: final mean speed {r['mean_speed_mm_s']:.2f} [{r['mean_speed_mm_s_lo']:.2f}, "
+                     f"{r['mean_speed_mm_s_hi']:.2f}], deployed/oracle {r['frac_oracle']:.2f} "
+                     f"[{r['frac_oracle_lo']:.2f}, {r['frac_oracle_hi']:.2f}], regret {r['mean_regret_mm_s']:.2f} mm/s")
+    for (m, a, b, it), r in P.iterrows():
+        lines.append(f"{b} - {a} ({m}, iteration {it}): {_interval(r)}, "
+                     f"p {r['p_wilcoxon']:.2g}, b ahead on {r['prob_b_better']:.0%} of swarms")
+    for _, r in cmp_sim.iterrows():
+        lines.append(f"{r['objective']:>9} {r['label']:>6}, {sim_n_iter} trials: deployed/oracle {r['frac_oracle']:.3f}, "
+                     f"score {r['mean_norm_score']:.3f}")
+    for _, r in paired_large.iterrows():
+        lines.append(f"{r['n_robots']} robots, cpso - pso ({r['metric']}, iteration {r['iteration']}): {_interval(r)}, "
+                     f"p {r['p_wilcoxon']:.2g}, ahead on {r['prob_b_better']:.0%}")
+    return "\n".join(lines)

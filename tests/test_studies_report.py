@@ -1,0 +1,58 @@
+"""hexlib.book.studies_report and NotebookRun.overlap_report on a synthetic atlas (no simulation)."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+
+import hexlib.atlas as A
+from hexlib import studies as st
+from hexlib.book import setup
+from hexlib.book import studies_report as sr
+
+
+@pytest.fixture
+def syn_pool(tmp_path, monkeypatch):
+    A.save_atlas(A.synthetic_atlas(40, np.random.default_rng(0), pool="syn"), tmp_path / "syn.npz")
+    A.save_atlas(A.synthetic_atlas(30, np.random.default_rng(1), pool="syn2", diversity=2.0), tmp_path / "syn2.npz")
+    monkeypatch.setattr(A, "ATLAS_DIR", tmp_path)
+    return "syn"
+
+
+def test_overlap_report_rows_saved_and_staged(syn_pool, tmp_path):
+    nb = setup("98_", tmp_path / "fig", tmp_path / "res")
+    t = nb.overlap_report(syn_pool, [5, 10], range(4))
+    assert list(t["n_robots"]) == [5, 10] and "stage" not in t
+    assert t.iloc[0].to_dict() == st.swarm_overlap(syn_pool, 5, range(4))
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "res" / "98_swarm_overlap.csv"), t)
+    t = nb.overlap_report([syn_pool, "syn2"], 5, range(3))
+    assert list(t["pool"]) == [syn_pool, "syn2"]
+    t = nb.overlap_report(syn_pool, 5, {"selection": range(3), "confirmation": range(100, 103)})
+    assert list(t.columns)[-1] == "stage" and list(t["stage"]) == ["selection", "confirmation"]
+    assert t.iloc[1].drop("stage").to_dict() == st.swarm_overlap(syn_pool, 5, range(100, 103))
+
+
+def test_statistics_pipeline_on_atlas_runs(syn_pool):
+    table = sr.algorithm_runs(["pso", "cpso", "sa", "random"], range(3), pool=syn_pool, n_robots=10, n_iter=4, n_jobs=1)
+    summary = sr.statistics_summary(table, 2)
+    assert list(summary["label"]) == ["pso", "cpso[feature]", "sa", "random"]
+    expect = st.final_values(table, "mean_speed_mm_s", 2).groupby("label")["mean_speed_mm_s"].mean()
+    assert summary.set_index("label")["mean_speed_iter10_mm_s"].to_dict() == expect.to_dict()
+    paired = sr.statistics_paired(table, 2, np.random.default_rng(0))
+    assert len(paired) == 8 and list(paired["iteration"])[:2] == [2, "last"]
+    large_paired = sr.large_paired(table, 2, np.random.default_rng(1))
+    assert list(large_paired.columns)[0] == "n_robots" and set(large_paired["n_robots"]) == {10}
+    fid = pd.DataFrame({"simulated_mm_s": [1.0, 2.0, 3.0], "atlas_mm_s": [1.1, 1.9, 3.3]})
+    fid["error_mm_s"] = fid["atlas_mm_s"] - fid["simulated_mm_s"]
+    assert sr.fidelity_text(fid).startswith("3 off-grid points: median |error| 0.100 mm/s")
+    last = table[table["iteration"] == 3]
+    cmp_sim = last[last["label"].isin(["pso", "random"])].assign(objective="atlas")
+    text = sr.statistics_headline(table, summary, paired, fid, cmp_sim, large_paired, sim_n_iter=4)
+    assert text.startswith("3 swarms of 10 robots from pool syn, 4 trials per robot")
+    assert "10 robots, cpso - pso (frac_oracle, iteration last)" in text
+    assert "n_robots" not in table.drop(columns=sr.CONFIG_COLUMNS)
+    for fig in (sr.statistics_figure(table), sr.paired_figure(paired), sr.large_figure(table)):
+        plt.close(fig)
