@@ -56,3 +56,16 @@ def test_statistics_pipeline_on_atlas_runs(syn_pool):
     assert "n_robots" not in table.drop(columns=sr.CONFIG_COLUMNS)
     for fig in (sr.statistics_figure(table), sr.paired_figure(paired), sr.large_figure(table)):
         plt.close(fig)
+
+
+def test_diversity_pipeline_pairs_every_pool(syn_pool):
+    # the columns of sr.pool_table the study reads (synthetic atlases carry no slope to stand on)
+    pools = pd.DataFrame({"pool": [syn_pool, "syn2"], "diversity": [1.0, 2.0], "cannot_stand": [0, 0]})
+    table = sr.diversity_runs(pools, ["pso", "cpso", "random"], range(3), n_robots=8, n_iter=3, n_jobs=1)
+    assert set(sr.DIVERSITY_COLUMNS) <= set(table.columns)
+    summ = sr.diversity_summary(table, pools)
+    paired = sr.diversity_paired(table, pools, np.random.default_rng(0))
+    assert len(paired) == 2 * 2 * 2 and set(paired["diversity"]) == {1.0, 2.0}
+    text = sr.diversity_headline(table, summ, paired, pools)
+    assert text.startswith("3 swarms of 8 per diversity level, 3 trials per robot")
+    plt.close(sr.diversity_figure(summ, paired, ["pso", "cpso", "random"], n_iter=3))

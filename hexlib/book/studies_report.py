@@ -7,7 +7,9 @@ section per notebook:
 * 07 statistics and ceiling: :func:`ceilings`, :func:`pool_text`, :func:`oracle_figure`,
   :func:`fidelity_summary`, :func:`fidelity_text`, :func:`algorithm_runs`, :func:`statistics_summary`,
   :func:`statistics_paired`, :func:`statistics_figure`, :func:`paired_figure`, :func:`simulator_check`,
-  :func:`large_paired`, :func:`large_figure`, :func:`statistics_headline`.
+  :func:`large_paired`, :func:`large_figure`, :func:`statistics_headline`;
+* 08 diversity: :func:`pool_table`, :func:`diversity_runs`, :func:`diversity_summary`,
+  :func:`diversity_paired`, :func:`diversity_figure`, :func:`diversity_headline`.
 
 Tables keep the column names of :mod:`hexlib.studies`; figures are returned for the notebook to save,
 texts for it to print. The ``*_COLUMNS`` lists name the columns a notebook writes to its runs CSV, the
@@ -249,4 +251,101 @@ def statistics_headline(table, summary, paired, fid, cmp_sim, paired_large, *, s
     for _, r in paired_large.iterrows():
         lines.append(f"{r['n_robots']} robots, cpso - pso ({r['metric']}, iteration {r['iteration']}): {_interval(r)}, "
                      f"p {r['p_wilcoxon']:.2g}, ahead on {r['prob_b_better']:.0%}")
+    return "\n".join(lines)
+
+
+# ============================================================================ 08 diversity
+__all__ += ["DIVERSITY_METRIC", "DIVERSITY_COLUMNS", "pool_table", "diversity_runs", "diversity_summary",
+            "diversity_paired", "diversity_figure", "diversity_headline"]
+
+#: notebook 08's score: where the deployed speed lies between the robot's worst and best setting
+DIVERSITY_METRIC = "mean_norm_score"
+DIVERSITY_COLUMNS = ["label", "algorithm", "pool", "diversity", "seed", "iteration", "mean_speed_mm_s",
+                     "mean_deployed_mm_s", "mean_norm_score", "frac_oracle", "mean_regret_mm_s", "mean_oracle_mm_s",
+                     "n_groups"]
+
+
+def pool_table(pools) -> pd.DataFrame:
+    """One row per pool: diversity, robots (valid, unable to stand on their slope), the largest tabulated
+    speed, the oracle speeds' mean and spread, the mean over all grid nodes and the data digest."""
+    rows = []
+    for pool in pools:
+        a = load_atlas(pool)
+        o = a.oracle_speed_mm_s(a.valid_robots)
+        rows.append({"pool": pool, "diversity": a.diversity, "robots": a.n_robots, "valid": int(a.valid.sum()),
+                     "cannot_stand": int(a.slides_on_slope().sum()),
+                     "max_abs_speed_mm_s": float(np.abs(a.speed_mm_s).max()),
+                     "oracle_mean_mm_s": o.mean(), "oracle_sd_mm_s": o.std(), "grid_mean_mm_s": a.speed_mm_s[a.valid].mean(),
+                     "digest": atlas_digest(a)})
+    return pd.DataFrame(rows)
+
+
+def _diversity_of(pools: pd.DataFrame) -> dict:
+    return dict(zip(pools["pool"], pools["diversity"]))
+
+
+def diversity_runs(pools: pd.DataFrame, algorithms, seeds, *, n_robots, n_iter, n_jobs) -> pd.DataFrame:
+    """Every algorithm on swarms of every pool of :func:`pool_table` ``pools`` (labels ``alg@pool``), with
+    each run's ``diversity``."""
+    configs = [dict(algorithm=alg, pool=p, n_robots=n_robots, n_iter=n_iter, label=f"{alg}@{p}")
+               for p in pools["pool"] for alg in algorithms]
+    table = st.run_study(configs, seeds, n_jobs=n_jobs)
+    table["diversity"] = table["pool"].map(_diversity_of(pools))
+    return table
+
+
+def diversity_summary(table: pd.DataFrame, pools: pd.DataFrame) -> pd.DataFrame:
+    """Final score, fraction of the oracle and mean speed per pool and algorithm, with the pool's diversity."""
+    summ = st.summarise_final(table, [DIVERSITY_METRIC, "frac_oracle", "mean_speed_mm_s"], by=["pool", "algorithm"])
+    summ.insert(1, "diversity", summ["pool"].map(_diversity_of(pools)))
+    return summ
+
+
+def diversity_paired(table: pd.DataFrame, pools: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame:
+    """Per pool and for the score and the fraction of the oracle: CPSO - PSO and PSO - random search."""
+    div_of = _diversity_of(pools)
+    prs = []
+    for p in pools["pool"]:
+        for m in (DIVERSITY_METRIC, "frac_oracle"):
+            for a, b in (("pso", "cpso"), ("random", "pso")):
+                r = st.paired_comparison(table, m, f"{a}@{p}", f"{b}@{p}", rng=rng)
+                prs.append(dict(r, pool=p, diversity=div_of[p]))
+    return pd.DataFrame(prs)
+
+
+def diversity_figure(summ: pd.DataFrame, paired: pd.DataFrame, algorithms, *, n_iter: int):
+    """(a) final score against diversity per algorithm; (b) CPSO - PSO against diversity; 95 % CIs."""
+    m = DIVERSITY_METRIC
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(13, 4.5))
+    for i, alg in enumerate(algorithms):
+        s = summ[summ["algorithm"] == alg].sort_values("diversity")
+        ax0.errorbar(s["diversity"] + 0.02 * (i - 1), s[m],
+                     yerr=[s[m] - s[m + "_lo"], s[m + "_hi"] - s[m]], fmt="o-", capsize=3, label=alg)
+    ax0.set_xlabel("diversity (x nominal spread)")
+    ax0.set_ylabel("final score: (deployed - worst) / (oracle - worst)")
+    ax0.set_title(f"(a) after {n_iter} trials per robot, 95 % CI over {summ['n_seeds'].max()} swarms", fontsize="medium")
+    ax0.legend()
+    d = paired[(paired["a"].str.startswith("pso")) & (paired["metric"] == m)].sort_values("diversity")
+    ax1.errorbar(d["diversity"], d["mean_diff"], yerr=[d["mean_diff"] - d["ci_lo"], d["ci_hi"] - d["mean_diff"]],
+                 fmt="o-", color="k", capsize=3)
+    ax1.axhline(0, color="0.5", ls="--", lw=0.8)
+    ax1.set_xlabel("diversity (x nominal spread)")
+    ax1.set_ylabel("CPSO - PSO, final score")
+    ax1.set_title("(b) does clustering matter more as robots differ more?", fontsize="medium")
+    return fig
+
+
+def diversity_headline(table, summ, paired, pools) -> str:
+    """Notebook 08's headline numbers: the design (read from the study ``table``), every level's final
+    scores, the robots that cannot stand, and the paired differences of the score."""
+    m = DIVERSITY_METRIC
+    first = table.iloc[0]
+    lines = [f"{_n_seeds(table)} swarms of {first['n_robots']} per diversity level, {first['n_iter']} trials per robot"]
+    for _, r in summ.sort_values(["diversity", "algorithm"]).iterrows():
+        lines.append(f"diversity {r['diversity']:.1f} {r['algorithm']:>6}: score {r[m]:.3f} "
+                     f"[{r[m + '_lo']:.3f}, {r[m + '_hi']:.3f}], deployed/oracle {r['frac_oracle']:.2f}")
+    lines.append(f"robots that cannot stand on their slope: {dict(zip(pools['pool'], pools['cannot_stand']))}")
+    for _, r in paired[paired["metric"] == m].iterrows():
+        lines.append(f"diversity {r['diversity']:.1f}: {r['b']} - {r['a']} = {_interval(r)}, p {r['p_wilcoxon']:.2g}, "
+                     f"ahead on {r['prob_b_better']:.0%}")
     return "\n".join(lines)
