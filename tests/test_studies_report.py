@@ -69,3 +69,19 @@ def test_diversity_pipeline_pairs_every_pool(syn_pool):
     text = sr.diversity_headline(table, summ, paired, pools)
     assert text.startswith("3 swarms of 8 per diversity level, 3 trials per robot")
     plt.close(sr.diversity_figure(summ, paired, ["pso", "cpso", "random"], n_iter=3))
+
+
+def test_reclustering_pipeline_tables_text_and_figure(syn_pool):
+    table = sr.reclustering_runs([2], range(3), pool=syn_pool, n_robots=10, n_iter=4, n_jobs=1)
+    assert list(dict.fromkeys(table["label"])) == ["pso", "cpso once", "cpso every 2"]
+    assert set(sr.RECLUSTERING_COLUMNS) <= set(table.columns)
+    paired = sr.paired_against(table, ["pso", "cpso once"], ["frac_oracle"], np.random.default_rng(0))
+    assert list(zip(paired["a"], paired["b"])) == [("pso", "cpso once"), ("pso", "cpso every 2"),
+                                                   ("cpso once", "pso"), ("cpso once", "cpso every 2")]
+    summ = st.summarise_final(table, ["mean_speed_mm_s", "frac_oracle", "mean_regret_mm_s"])
+    text = sr.reclustering_headline(summ, paired)
+    assert len(text.splitlines()) == 3 + 4 and "cpso every 2 - cpso once:" in text
+    assert sr.runs_text(table).startswith("9 runs, 36 rows")
+    fig = sr.reclustering_figure(table, paired)
+    assert "over 3 swarms" in fig.axes[0].get_title()
+    plt.close(fig)

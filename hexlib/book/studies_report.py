@@ -9,7 +9,9 @@ section per notebook:
   :func:`statistics_paired`, :func:`statistics_figure`, :func:`paired_figure`, :func:`simulator_check`,
   :func:`large_paired`, :func:`large_figure`, :func:`statistics_headline`;
 * 08 diversity: :func:`pool_table`, :func:`diversity_runs`, :func:`diversity_summary`,
-  :func:`diversity_paired`, :func:`diversity_figure`, :func:`diversity_headline`.
+  :func:`diversity_paired`, :func:`diversity_figure`, :func:`diversity_headline`;
+* 09 re-clustering: :func:`reclustering_runs`, :func:`paired_against` (every label against baselines),
+  :func:`reclustering_figure`, :func:`reclustering_headline`.
 
 Tables keep the column names of :mod:`hexlib.studies`; figures are returned for the notebook to save,
 texts for it to print. The ``*_COLUMNS`` lists name the columns a notebook writes to its runs CSV, the
@@ -46,6 +48,24 @@ def _interval(r) -> str:
 def _n_seeds(table: pd.DataFrame) -> int:
     """The number of swarms (seeds) a study table holds."""
     return table["seed"].nunique()
+
+
+__all__ += ["paired_against"]
+
+
+def paired_against(table: pd.DataFrame, baselines, metrics, rng: np.random.Generator) -> pd.DataFrame:
+    """:func:`hexlib.studies.paired_table` of every other label against each baseline, for each metric
+    (metrics outermost); ``rng`` drives every bootstrap in turn."""
+    labels = list(dict.fromkeys(table["label"]))
+    return pd.concat([st.paired_table(table, m, ref, [lab for lab in labels if lab != ref], rng=rng)
+                      for m in metrics for ref in baselines], ignore_index=True)
+
+
+def _paired_line(r, p_value: bool = True) -> str:
+    """A paired row in one headline line: b - a, the interval, the Wilcoxon p (unless ``p_value`` is
+    false) and how often b was ahead."""
+    p = f"p {r['p_wilcoxon']:.2g}, " if p_value else ""
+    return f"{r['b']} - {r['a']}: {_interval(r)}, {p}ahead on {r['prob_b_better']:.0%}"
 
 
 # ============================================================================ 07 statistics and ceiling
@@ -348,4 +368,41 @@ def diversity_headline(table, summ, paired, pools) -> str:
     for _, r in paired[paired["metric"] == m].iterrows():
         lines.append(f"diversity {r['diversity']:.1f}: {r['b']} - {r['a']} = {_interval(r)}, p {r['p_wilcoxon']:.2g}, "
                      f"ahead on {r['prob_b_better']:.0%}")
+    return "\n".join(lines)
+
+
+# ============================================================================ 09 re-clustering
+__all__ += ["RECLUSTERING_COLUMNS", "reclustering_runs", "reclustering_figure", "reclustering_headline"]
+
+RECLUSTERING_COLUMNS = ["label", "recluster_every", "seed", "iteration", "mean_speed_mm_s", "mean_deployed_mm_s",
+                        "frac_oracle", "mean_regret_mm_s", "n_groups"]
+
+
+def reclustering_runs(recluster, seeds, *, pool, n_robots, n_iter, n_jobs) -> pd.DataFrame:
+    """PSO, CPSO clustered once (``cpso once``) and CPSO re-clustered every k iterations for each k of
+    ``recluster`` (``cpso every k``), on the same swarms and starts."""
+    base = dict(pool=pool, n_robots=n_robots, n_iter=n_iter)
+    configs = [dict(base, algorithm="pso"), dict(base, algorithm="cpso", label="cpso once")]
+    configs += [dict(base, algorithm="cpso", recluster_every=k, label=f"cpso every {k}") for k in recluster]
+    return st.run_study(configs, seeds, n_jobs=n_jobs)
+
+
+def reclustering_figure(table: pd.DataFrame, paired: pd.DataFrame):
+    """(a) fraction of the oracle per iteration with 95 % bands; (b) each variant minus clustering once."""
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 4.5))
+    hp.plot_bands(st.confidence_band(table, "frac_oracle"), ax=ax0, alpha=0.12)
+    ax0.set_ylabel("deployed / oracle")
+    ax0.set_title(f"(a) fraction of the oracle per iteration, 95 % CI over {_n_seeds(table)} swarms", fontsize="medium")
+    sub = paired[(paired["metric"] == "frac_oracle") & (paired["a"] == "cpso once")]
+    hp.plot_paired_differences(sub, ax=ax1, xlabel="minus 'cpso once': final deployed / oracle")
+    ax1.set_title("(b) paired difference to clustering once (bootstrap 95 % CI)", fontsize="medium")
+    return fig
+
+
+def reclustering_headline(summ: pd.DataFrame, paired: pd.DataFrame) -> str:
+    """Notebook 09's headline numbers: every variant's final scores and its paired differences of the
+    fraction of the oracle."""
+    lines = [f"{r['label']:>14}: deployed/oracle {r['frac_oracle']:.3f} [{r['frac_oracle_lo']:.3f}, "
+             f"{r['frac_oracle_hi']:.3f}], mean speed {r['mean_speed_mm_s']:.2f} mm/s" for _, r in summ.iterrows()]
+    lines += [_paired_line(r) for _, r in paired[paired["metric"] == "frac_oracle"].iterrows()]
     return "\n".join(lines)
