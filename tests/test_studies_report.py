@@ -85,3 +85,17 @@ def test_reclustering_pipeline_tables_text_and_figure(syn_pool):
     fig = sr.reclustering_figure(table, paired)
     assert "over 3 swarms" in fig.axes[0].get_title()
     plt.close(fig)
+
+
+def test_sensing_pipeline_maps_the_grouping_quality(syn_pool):
+    variants = ["speed", "hidden"]
+    table = sr.sensing_runs(variants, range(2), pool=syn_pool, n_robots=10, n_iter=3, n_jobs=1)
+    quality = sr.grouping_quality(variants, range(2), pool=syn_pool, n_robots=10, n_iter=3)
+    assert list(zip(quality["sensing"], quality["seed"])) == [("speed", 0), ("speed", 1), ("hidden", 0), ("hidden", 1)]
+    summ = sr.sensing_summary(table, quality)
+    row = summ.set_index("label").loc["cpso[hidden]"]
+    assert row["group_landscape_corr"] == quality.loc[quality["sensing"] == "hidden", "within"].mean()
+    assert summ.set_index("label")["group_landscape_corr"].isna()["pso"]
+    paired = sr.paired_against(table, ["pso"], ["frac_oracle"], np.random.default_rng(0))
+    assert "pso: deployed/oracle" in sr.sensing_headline(summ, paired)
+    plt.close(sr.sensing_figure(paired, quality))

@@ -11,7 +11,9 @@ section per notebook:
 * 08 diversity: :func:`pool_table`, :func:`diversity_runs`, :func:`diversity_summary`,
   :func:`diversity_paired`, :func:`diversity_figure`, :func:`diversity_headline`;
 * 09 re-clustering: :func:`reclustering_runs`, :func:`paired_against` (every label against baselines),
-  :func:`reclustering_figure`, :func:`reclustering_headline`.
+  :func:`reclustering_figure`, :func:`reclustering_headline`;
+* 10 sensing richness: :func:`sensing_runs`, :func:`grouping_quality`, :func:`quality_summary`,
+  :func:`sensing_summary`, :func:`sensing_figure`, :func:`sensing_headline`.
 
 Tables keep the column names of :mod:`hexlib.studies`; figures are returned for the notebook to save,
 texts for it to print. The ``*_COLUMNS`` lists name the columns a notebook writes to its runs CSV, the
@@ -405,4 +407,77 @@ def reclustering_headline(summ: pd.DataFrame, paired: pd.DataFrame) -> str:
     lines = [f"{r['label']:>14}: deployed/oracle {r['frac_oracle']:.3f} [{r['frac_oracle_lo']:.3f}, "
              f"{r['frac_oracle_hi']:.3f}], mean speed {r['mean_speed_mm_s']:.2f} mm/s" for _, r in summ.iterrows()]
     lines += [_paired_line(r) for _, r in paired[paired["metric"] == "frac_oracle"].iterrows()]
+    return "\n".join(lines)
+
+
+# ============================================================================ 10 sensing richness
+__all__ += ["SENSING_COLUMNS", "sensing_runs", "grouping_quality", "quality_summary", "sensing_summary",
+            "sensing_figure", "sensing_headline"]
+
+SENSING_COLUMNS = ["label", "sensing", "seed", "iteration", "mean_speed_mm_s", "mean_deployed_mm_s", "frac_oracle",
+                   "mean_regret_mm_s", "n_groups"]
+
+
+def sensing_runs(variants, seeds, *, pool, n_robots, n_iter, n_jobs) -> pd.DataFrame:
+    """PSO and CPSO clustered on each sensing variant (:data:`hexlib.studies.SENSING`), same swarms and starts."""
+    base = dict(pool=pool, n_robots=n_robots, n_iter=n_iter)
+    configs = [dict(base, algorithm="pso")] + [dict(base, algorithm="cpso", sensing=s) for s in variants]
+    return st.run_study(configs, seeds, n_jobs=n_jobs)
+
+
+def grouping_quality(variants, seeds, *, pool, n_robots, n_iter) -> pd.DataFrame:
+    """:func:`hexlib.studies.initial_grouping_quality` of every sensing variant on every seed's swarm."""
+    base = dict(pool=pool, n_robots=n_robots, n_iter=n_iter)
+    return pd.DataFrame([dict(st.initial_grouping_quality(dict(base, algorithm="cpso", sensing=s), seed),
+                              sensing=s, seed=seed) for s in variants for seed in seeds])
+
+
+def quality_summary(quality: pd.DataFrame) -> pd.DataFrame:
+    """Per variant: mean landscape correlation within groups and over the swarm, groups, and the gain."""
+    qs = quality.groupby("sensing", sort=False)[["within", "overall", "n_groups"]].mean()
+    qs["gain"] = qs["within"] - qs["overall"]
+    return qs
+
+
+def sensing_summary(table: pd.DataFrame, quality: pd.DataFrame) -> pd.DataFrame:
+    """Final scores per label, with the landscape correlation of robots in the same group at iteration 0
+    (``group_landscape_corr``) and over the swarm (``swarm_landscape_corr``) for the CPSO variants."""
+    qs = quality_summary(quality)
+    summ = st.summarise_final(table, ["mean_speed_mm_s", "frac_oracle", "mean_regret_mm_s"])
+    summ["group_landscape_corr"] = summ["label"].map({f"cpso[{s}]": qs.loc[s, "within"] for s in qs.index})
+    summ["swarm_landscape_corr"] = summ["label"].map({f"cpso[{s}]": qs.loc[s, "overall"] for s in qs.index})
+    return summ
+
+
+def sensing_figure(paired: pd.DataFrame, quality: pd.DataFrame):
+    """(a) what each sensing variant adds to PSO (paired, with CIs); (b) how alike the robots grouped
+    together at iteration 0 are, against the whole swarm."""
+    qs = quality_summary(quality)
+    variants = list(qs.index)
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 4.5))
+    # differences to PSO with their CIs (a bar chart of levels would need a cut axis to show them)
+    sub = paired[(paired["metric"] == "frac_oracle") & (paired["a"] == "pso")]
+    hp.plot_paired_differences(sub, ax=ax0, xlabel="minus PSO: final deployed / oracle (paired, bootstrap 95 % CI)")
+    ax0.set_title("(a) what each sensing variant adds to PSO ([hidden], [landscape]: upper bounds no robot has)",
+                  fontsize="medium")
+    ax1.bar(np.arange(len(variants)), qs.loc[variants, "within"], color="C0", label="same group")
+    ax1.plot(np.arange(len(variants)), qs.loc[variants, "overall"], "k_", ms=30, mew=2, label="whole swarm")
+    ax1.set_xticks(np.arange(len(variants)))
+    ax1.set_xticklabels([f"cpso[{v}]" for v in variants], rotation=30, ha="right")
+    ax1.set_ylabel("mean landscape correlation")
+    ax1.set_title("(b) how alike are robots grouped together at iteration 0?", fontsize="medium")
+    ax1.legend()
+    return fig
+
+
+def sensing_headline(summ: pd.DataFrame, paired: pd.DataFrame) -> str:
+    """Notebook 10's headline numbers: every label's final fraction of the oracle (with the groups'
+    landscape correlation) and every paired difference."""
+    lines = []
+    for _, r in summ.iterrows():
+        q = "" if pd.isna(r["group_landscape_corr"]) else (
+            f", landscape corr in groups {r['group_landscape_corr']:.2f} vs swarm {r['swarm_landscape_corr']:.2f}")
+        lines.append(f"{r['label']:>16}: deployed/oracle {r['frac_oracle']:.3f} [{r['frac_oracle_lo']:.3f}, "
+                     f"{r['frac_oracle_hi']:.3f}]{q}")
+    lines += [_paired_line(r) for _, r in paired.iterrows()]
     return "\n".join(lines)
