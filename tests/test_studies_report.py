@@ -99,3 +99,13 @@ def test_sensing_pipeline_maps_the_grouping_quality(syn_pool):
     paired = sr.paired_against(table, ["pso"], ["frac_oracle"], np.random.default_rng(0))
     assert "pso: deployed/oracle" in sr.sensing_headline(summ, paired)
     plt.close(sr.sensing_figure(paired, quality))
+
+
+def test_noise_pipeline_pairs_levels_and_algorithms(syn_pool):
+    algorithms = ["pso", "cpso", "sa", "random"]
+    table = sr.noise_runs([0.0, 0.5], algorithms, range(3), pool=syn_pool, n_robots=8, n_iter=3, n_jobs=1)
+    assert set(sr.NOISE_COLUMNS) <= set(table.columns)
+    summ = sr.noise_summary(table)
+    paired = sr.noise_paired(table, [0.0, 0.5], algorithms, np.random.default_rng(0))
+    assert len(paired) == 3 + 3 + len(algorithms) and "sa noise 0.5 - sa noise 0" in sr.noise_headline(summ, paired)
+    plt.close(sr.noise_figure(summ, algorithms))

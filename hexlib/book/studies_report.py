@@ -13,7 +13,9 @@ section per notebook:
 * 09 re-clustering: :func:`reclustering_runs`, :func:`paired_against` (every label against baselines),
   :func:`reclustering_figure`, :func:`reclustering_headline`;
 * 10 sensing richness: :func:`sensing_runs`, :func:`grouping_quality`, :func:`quality_summary`,
-  :func:`sensing_summary`, :func:`sensing_figure`, :func:`sensing_headline`.
+  :func:`sensing_summary`, :func:`sensing_figure`, :func:`sensing_headline`;
+* 11 observation noise: :func:`noise_runs`, :func:`noise_summary`, :func:`noise_paired`, :func:`noise_figure`,
+  :func:`noise_headline`.
 
 Tables keep the column names of :mod:`hexlib.studies`; figures are returned for the notebook to save,
 texts for it to print. The ``*_COLUMNS`` lists name the columns a notebook writes to its runs CSV, the
@@ -480,4 +482,72 @@ def sensing_headline(summ: pd.DataFrame, paired: pd.DataFrame) -> str:
         lines.append(f"{r['label']:>16}: deployed/oracle {r['frac_oracle']:.3f} [{r['frac_oracle_lo']:.3f}, "
                      f"{r['frac_oracle_hi']:.3f}]{q}")
     lines += [_paired_line(r) for _, r in paired.iterrows()]
+    return "\n".join(lines)
+
+
+# ============================================================================ 11 observation noise
+__all__ += ["NOISE_COLUMNS", "noise_runs", "noise_summary", "noise_paired", "noise_figure", "noise_headline"]
+
+NOISE_COLUMNS = ["label", "algorithm", "noise_mm_s", "seed", "iteration", "mean_speed_mm_s", "mean_true_speed_mm_s",
+                 "mean_deployed_mm_s", "frac_oracle", "mean_regret_mm_s"]
+
+
+def noise_runs(noise_mm_s, algorithms, seeds, *, pool, n_robots, n_iter, n_jobs) -> pd.DataFrame:
+    """Every algorithm at every observation noise level (labels ``alg noise s``), same swarms, starts and
+    noise draws."""
+    base = dict(pool=pool, n_robots=n_robots, n_iter=n_iter)
+    configs = [dict(base, algorithm=a, noise_mm_s=s, label=f"{a} noise {s:g}") for s in noise_mm_s for a in algorithms]
+    return st.run_study(configs, seeds, n_jobs=n_jobs)
+
+
+def noise_summary(table: pd.DataFrame) -> pd.DataFrame:
+    """Final fraction of the oracle, deployed, measured and true speed per algorithm and noise level."""
+    return st.summarise_final(table, ["frac_oracle", "mean_deployed_mm_s", "mean_speed_mm_s", "mean_true_speed_mm_s"],
+                              by=["algorithm", "noise_mm_s"])
+
+
+def noise_paired(table: pd.DataFrame, noise_mm_s, algorithms, rng: np.random.Generator) -> pd.DataFrame:
+    """Per noise level, final fraction of the oracle: CPSO - PSO, PSO - random, SA - random, and with noise
+    every algorithm against itself without noise."""
+    prs = []
+    for s in noise_mm_s:
+        for a, b in (("pso", "cpso"), ("random", "pso"), ("random", "sa")):
+            prs.append(dict(st.paired_comparison(table, "frac_oracle", f"{a} noise {s:g}", f"{b} noise {s:g}",
+                                                 rng=rng), noise_mm_s=s))
+        if s > 0:
+            for a in algorithms:
+                prs.append(dict(st.paired_comparison(table, "frac_oracle", f"{a} noise 0", f"{a} noise {s:g}",
+                                                     rng=rng), noise_mm_s=s))
+    return pd.DataFrame(prs)
+
+
+def noise_figure(summ: pd.DataFrame, algorithms):
+    """(a) final fraction of the oracle against the noise, 95 % CIs; (b) measured - true speed of the
+    final trials, swarm means."""
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(13, 4.5))
+    for i, a in enumerate(algorithms):
+        s = summ[summ["algorithm"] == a].sort_values("noise_mm_s")
+        ax0.errorbar(s["noise_mm_s"] + 0.006 * (i - 1.5), s["frac_oracle"],
+                     yerr=[s["frac_oracle"] - s["frac_oracle_lo"], s["frac_oracle_hi"] - s["frac_oracle"]],
+                     fmt="o-", capsize=3, label=a)
+        ax1.plot(s["noise_mm_s"], s["mean_speed_mm_s"] - s["mean_true_speed_mm_s"], "o-", label=a)
+    ax0.set_xlabel("observation noise sd (mm/s)")
+    ax0.set_ylabel("final deployed / oracle (true speeds)")
+    ax0.set_title(f"(a) degradation with noise, 95 % CI over {summ['n_seeds'].max()} swarms", fontsize="medium")
+    ax0.legend()
+    ax1.axhline(0, color="0.5", lw=0.8, ls="--")
+    ax1.set_xlabel("observation noise sd (mm/s)")
+    ax1.set_ylabel("measured - true, final trials (mm/s)")
+    ax1.set_title("(b) noise on the final trials averages out over the swarm", fontsize="medium")
+    ax1.legend()
+    return fig
+
+
+def noise_headline(summ: pd.DataFrame, paired: pd.DataFrame) -> str:
+    """Notebook 11's headline numbers: every algorithm's final fraction of the oracle per noise level and
+    every paired difference."""
+    lines = [f"{r['algorithm']:>6} noise {r['noise_mm_s']:.2f}: deployed/oracle {r['frac_oracle']:.3f} "
+             f"[{r['frac_oracle_lo']:.3f}, {r['frac_oracle_hi']:.3f}]"
+             for _, r in summ.sort_values(["algorithm", "noise_mm_s"]).iterrows()]
+    lines += [_paired_line(r, p_value=False) for _, r in paired.iterrows()]
     return "\n".join(lines)
