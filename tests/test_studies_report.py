@@ -109,3 +109,19 @@ def test_noise_pipeline_pairs_levels_and_algorithms(syn_pool):
     paired = sr.noise_paired(table, [0.0, 0.5], algorithms, np.random.default_rng(0))
     assert len(paired) == 3 + 3 + len(algorithms) and "sa noise 0.5 - sa noise 0" in sr.noise_headline(summ, paired)
     plt.close(sr.noise_figure(summ, algorithms))
+
+
+def test_sensitivity_best_and_confirmation(syn_pool):
+    configs = sr.sensitivity_configs(max_group=[5, 10], w_group=[0.0, 0.8], w_swarm=[0.4], w_self=[0.2],
+                                     w_inertia=[0.1, 0.4], pool=syn_pool, n_robots=8, n_iter=3)
+    assert set(sr.TABLE_I.values()) <= {c["label"] for c in configs}
+    sel = st.run_study(configs, range(3))
+    grid = sr.sensitivity_grid(sel, "frac_oracle")
+    best = sr.best_settings(grid)
+    for a, lab in best.items():
+        assert grid.loc[grid["label"] == lab, "mean"].item() == grid.loc[grid["algorithm"] == a, "mean"].max()
+    gain = sr.confirm_best(configs, sel, best, range(100, 103), metric="frac_oracle", rng=np.random.default_rng(0),
+                           n_jobs=1)
+    assert set(gain["algorithm"]) == {"cpso", "pso"}
+    assert sr.cpso_map(grid).shape == (2, 2)
+    assert "CPSO grid (selection, 3 swarms)" in sr.sensitivity_headline(grid, gain, n_seeds=3)

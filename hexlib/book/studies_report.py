@@ -15,7 +15,9 @@ section per notebook:
 * 10 sensing richness: :func:`sensing_runs`, :func:`grouping_quality`, :func:`quality_summary`,
   :func:`sensing_summary`, :func:`sensing_figure`, :func:`sensing_headline`;
 * 11 observation noise: :func:`noise_runs`, :func:`noise_summary`, :func:`noise_paired`, :func:`noise_figure`,
-  :func:`noise_headline`.
+  :func:`noise_headline`;
+* 12 sensitivity: :func:`sensitivity_configs`, :func:`sensitivity_grid`, :func:`best_settings`,
+  :func:`cpso_map`, :func:`pso_grid`, :func:`confirm_best`, :func:`sensitivity_headline`.
 
 Tables keep the column names of :mod:`hexlib.studies`; figures are returned for the notebook to save,
 texts for it to print. The ``*_COLUMNS`` lists name the columns a notebook writes to its runs CSV, the
@@ -550,4 +552,78 @@ def noise_headline(summ: pd.DataFrame, paired: pd.DataFrame) -> str:
              f"[{r['frac_oracle_lo']:.3f}, {r['frac_oracle_hi']:.3f}]"
              for _, r in summ.sort_values(["algorithm", "noise_mm_s"]).iterrows()]
     lines += [_paired_line(r, p_value=False) for _, r in paired.iterrows()]
+    return "\n".join(lines)
+
+
+# ============================================================================ 12 sensitivity
+__all__ += ["TABLE_I", "GAIN_SHOWN", "sensitivity_configs", "sensitivity_grid", "best_settings", "cpso_map",
+            "pso_grid", "confirm_best", "sensitivity_headline"]
+
+#: the labels of Table I's settings in notebook 12's grids
+TABLE_I = {"cpso": "cpso mg=10 wg=0.8", "pso": "pso ws=0.4 wl=0.2 wi=0.1"}
+# reindexed: when Table I is itself the best setting (small smoke grids) its row has no paired statistics
+GAIN_SHOWN = ["algorithm", "stage", "paper", "best", "mean_a", "mean_b", "mean_diff", "ci_lo", "ci_hi", "prob_b_better"]
+
+
+def sensitivity_configs(*, max_group, w_group, w_swarm, w_self, w_inertia, pool, n_robots, n_iter) -> list[dict]:
+    """The two grids: CPSO over ``max_group`` x ``w_group`` (Table I's other weights), then PSO over
+    ``w_swarm`` x ``w_self`` x ``w_inertia``; labels as in :data:`TABLE_I`."""
+    base = dict(pool=pool, n_robots=n_robots, n_iter=n_iter)
+    cpso_cfg = [dict(base, algorithm="cpso", max_group=m, w_group=w, label=f"cpso mg={m} wg={w:g}")
+                for m in max_group for w in w_group]
+    pso_cfg = [dict(base, algorithm="pso", w_swarm=a, w_self=b, w_inertia=c, label=f"pso ws={a:g} wl={b:g} wi={c:g}")
+               for a in w_swarm for b in w_self for c in w_inertia]
+    return cpso_cfg + pso_cfg
+
+
+def sensitivity_grid(sel: pd.DataFrame, metric: str) -> pd.DataFrame:
+    """Mean and SD over the selection swarms of the final ``metric``, one row per setting."""
+    last = sel[sel["iteration"] == sel["n_iter"] - 1]
+    return last.groupby(["label", "algorithm", "max_group", "w_group", "w_swarm", "w_self", "w_inertia"])[metric] \
+        .agg(["mean", "std"]).reset_index()
+
+
+def best_settings(grid: pd.DataFrame) -> dict:
+    """The label of the best setting of each algorithm's grid (highest mean)."""
+    return {a: grid[grid["algorithm"] == a].sort_values("mean", ascending=False)["label"].iloc[0] for a in TABLE_I}
+
+
+def cpso_map(grid: pd.DataFrame) -> pd.DataFrame:
+    """The CPSO grid's means as a max_group x w_group table."""
+    return grid[grid["algorithm"] == "cpso"].pivot(index="max_group", columns="w_group", values="mean")
+
+
+def pso_grid(grid: pd.DataFrame) -> pd.DataFrame:
+    """The PSO rows of the grid."""
+    return grid[grid["algorithm"] == "pso"]
+
+
+def confirm_best(configs, sel: pd.DataFrame, best: dict, seeds, *, metric: str, rng: np.random.Generator,
+                 n_jobs: int) -> pd.DataFrame:
+    """The best settings and Table I's rerun on fresh swarms (``seeds``); per algorithm, best - Table I on
+    the selection swarms ``sel`` and on the fresh ones (a row of zeros when Table I is the best)."""
+    chosen = [c for c in configs if c["label"] in set(best.values()) | set(TABLE_I.values())]
+    conf = st.run_study(chosen, seeds, n_jobs=n_jobs)
+    rows = []
+    for a in ("cpso", "pso"):
+        if best[a] == TABLE_I[a]:
+            rows.append({"algorithm": a, "best": best[a], "paper": TABLE_I[a], "stage": "confirm", "mean_diff": 0.0,
+                         "ci_lo": 0.0, "ci_hi": 0.0, "note": "Table I is the best setting"})
+            continue
+        for stage, t in (("select", sel), ("confirm", conf)):
+            r = st.paired_comparison(t, metric, TABLE_I[a], best[a], rng=rng)
+            rows.append(dict(r, algorithm=a, best=best[a], paper=TABLE_I[a], stage=stage, note=""))
+    return pd.DataFrame(rows)
+
+
+def sensitivity_headline(grid: pd.DataFrame, gain: pd.DataFrame, *, n_seeds: int) -> str:
+    """Notebook 12's headline numbers: each grid's range, Table I and the best setting on the ``n_seeds``
+    selection swarms, and the best setting's gain over Table I at both stages."""
+    G = grid.set_index("label")["mean"]
+    cg, pg, best = cpso_map(grid), pso_grid(grid), best_settings(grid)
+    lines = [f"CPSO grid (selection, {n_seeds} swarms): range {cg.to_numpy().min():.3f} .. {cg.to_numpy().max():.3f}; "
+             f"Table I {G[TABLE_I['cpso']]:.3f}; best {best['cpso']} {G[best['cpso']]:.3f}",
+             f"PSO grid: range {pg['mean'].min():.3f} .. {pg['mean'].max():.3f}; Table I {G[TABLE_I['pso']]:.3f}; "
+             f"best {best['pso']} {G[best['pso']]:.3f}"]
+    lines += [f"{r['algorithm']} {r['stage']}: {r['best']} - Table I = {_interval(r)}" for _, r in gain.iterrows()]
     return "\n".join(lines)
