@@ -12,6 +12,7 @@ import hexlib.atlas as A
 from hexlib import studies as st
 from hexlib.book import setup
 from hexlib.book import studies_report as sr
+from hexlib.comparisons import final_summary, final_values
 
 
 @pytest.fixture
@@ -39,7 +40,7 @@ def test_statistics_pipeline_on_atlas_runs(syn_pool):
     table = sr.algorithm_runs(["pso", "cpso", "sa", "random"], range(3), pool=syn_pool, n_robots=10, n_iter=4, n_jobs=1)
     summary = sr.statistics_summary(table, 2)
     assert list(summary["label"]) == ["pso", "cpso[feature]", "sa", "random"]
-    expect = st.final_values(table, "mean_speed_mm_s", 2).groupby("label")["mean_speed_mm_s"].mean()
+    expect = final_values(table, "mean_speed_mm_s", 2).groupby("label")["mean_speed_mm_s"].mean()
     assert summary.set_index("label")["mean_speed_iter10_mm_s"].to_dict() == expect.to_dict()
     paired = sr.statistics_paired(table, 2, np.random.default_rng(0))
     assert len(paired) == 8 and list(paired["iteration"])[:2] == [2, "last"]
@@ -78,7 +79,7 @@ def test_reclustering_pipeline_tables_text_and_figure(syn_pool):
     paired = sr.paired_against(table, ["pso", "cpso once"], ["frac_oracle"], np.random.default_rng(0))
     assert list(zip(paired["a"], paired["b"])) == [("pso", "cpso once"), ("pso", "cpso every 2"),
                                                    ("cpso once", "pso"), ("cpso once", "cpso every 2")]
-    summ = st.summarise_final(table, ["mean_speed_mm_s", "frac_oracle", "mean_regret_mm_s"])
+    summ = final_summary(table, ["mean_speed_mm_s", "frac_oracle", "mean_regret_mm_s"])
     text = sr.reclustering_headline(summ, paired)
     assert len(text.splitlines()) == 3 + 4 and "cpso every 2 - cpso once:" in text
     assert sr.runs_text(table).startswith("9 runs, 36 rows")

@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 from scipy.stats import spearmanr
 
+from .. import comparisons as cmp
 from .. import studies as st
 from ..atlas import atlas_digest, load_atlas
 from ..sweep import run_sweep
@@ -60,11 +61,21 @@ __all__ += ["paired_against"]
 
 
 def paired_against(table: pd.DataFrame, baselines, metrics, rng: np.random.Generator) -> pd.DataFrame:
-    """:func:`hexlib.studies.paired_table` of every other label against each baseline, for each metric
-    (metrics outermost); ``rng`` drives every bootstrap in turn."""
+    """:func:`hexlib.comparisons.paired_differences` (bootstrap intervals) of every other label against
+    each baseline, for each metric (metrics outermost); ``rng`` drives every bootstrap in turn."""
     labels = list(dict.fromkeys(table["label"]))
-    return pd.concat([st.paired_table(table, m, ref, [lab for lab in labels if lab != ref], rng=rng)
+    return pd.concat([_paired(table, [(ref, lab) for lab in labels if lab != ref], m, rng)
                       for m in metrics for ref in baselines], ignore_index=True)
+
+
+def _paired(table, pairs, metric, rng, iteration=None) -> pd.DataFrame:
+    """The notebooks' paired differences: percentile bootstrap intervals drawn from ``rng``."""
+    return cmp.paired_differences(table, pairs, metric, iteration, interval="bootstrap", rng=rng)
+
+
+def _paired_row(table, metric, a, b, *, rng) -> dict:
+    """One paired difference ``b - a`` (:func:`_paired`) as a dict."""
+    return _paired(table, [(a, b)], metric, rng).iloc[0].to_dict()
 
 
 def _paired_line(r, p_value: bool = True) -> str:
@@ -169,9 +180,9 @@ def statistics_summary(table: pd.DataFrame, report_iter: int) -> pd.DataFrame:
     """Final mean and interval of the four scores per label, plus the mean speed at ``report_iter``
     (column ``mean_speed_iter10_mm_s``: the paper reads its curves near iteration 10)."""
     metrics = ["mean_speed_mm_s", "mean_deployed_mm_s", "frac_oracle", "mean_regret_mm_s"]
-    summary = st.summarise_final(table, metrics)
+    summary = cmp.final_summary(table, metrics)
     summary["mean_speed_iter10_mm_s"] = summary["label"].map(
-        st.final_values(table, "mean_speed_mm_s", report_iter).groupby("label")["mean_speed_mm_s"].mean())
+        cmp.final_values(table, "mean_speed_mm_s", report_iter).groupby("label")["mean_speed_mm_s"].mean())
     return summary
 
 
@@ -187,19 +198,18 @@ def statistics_paired(table: pd.DataFrame, report_iter: int, rng: np.random.Gene
              ("frac_oracle", "random", "cpso[feature]", None),
              ("frac_oracle", "pso", "sa", None),
              ("frac_oracle", "random", "sa", None)]
-    return pd.concat([st.paired_table(table, m, a, [b], rng=rng, iteration=it) for m, a, b, it in pairs],
-                     ignore_index=True)
+    return pd.concat([_paired(table, [(a, b)], m, rng, it) for m, a, b, it in pairs], ignore_index=True)
 
 
 def statistics_figure(table: pd.DataFrame):
     """(a) the paper's curve (mean speed of the current trials) and (b) the deployed fraction of the
     oracle per iteration, every algorithm with its 95 % band over the swarms."""
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 5))
-    hp.plot_bands(st.confidence_band(table, "mean_speed_mm_s"), ax=ax0, names=ALGORITHM_NAMES)
+    hp.plot_bands(cmp.bands(table, "mean_speed_mm_s"), ax=ax0, names=ALGORITHM_NAMES)
     ax0.set_ylabel("mean speed of the current trials (mm/s)")
     ax0.set_title(f"(a) the paper's curve: mean speed per iteration, 95 % CI over {_n_seeds(table)} swarms",
                   fontsize="medium")
-    hp.plot_bands(st.confidence_band(table, "frac_oracle"), ax=ax1, names=ALGORITHM_NAMES)
+    hp.plot_bands(cmp.bands(table, "frac_oracle"), ax=ax1, names=ALGORITHM_NAMES)
     ax1.set_xlabel("trials per robot - 1 (iteration)")
     ax1.set_ylabel("deployed speed / oracle speed")
     ax1.set_title("(b) what the swarm would walk at if stopped now, as a fraction of the oracle", fontsize="medium")
@@ -235,7 +245,7 @@ def simulator_check(pool: str, *, n_robots: int, n_iter: int, seeds) -> pd.DataF
 def large_paired(large: pd.DataFrame, report_iter: int, rng: np.random.Generator) -> pd.DataFrame:
     """CPSO - PSO on the large swarms: the mean speed at ``report_iter`` and at the end, the final fraction
     of the oracle; a first column names the swarm size."""
-    paired = pd.concat([st.paired_table(large, m, "pso", ["cpso[feature]"], rng=rng, iteration=it)
+    paired = pd.concat([_paired(large, [("pso", "cpso[feature]")], m, rng, it)
                         for m, it in (("mean_speed_mm_s", report_iter), ("mean_speed_mm_s", None),
                                       ("frac_oracle", None))], ignore_index=True)
     paired.insert(0, "n_robots", large["n_robots"].iloc[0])
@@ -245,7 +255,7 @@ def large_paired(large: pd.DataFrame, report_iter: int, rng: np.random.Generator
 def large_figure(large: pd.DataFrame):
     """PSO and CPSO mean speed per iteration on the large swarms, with 95 % bands."""
     fig, ax = plt.subplots(figsize=(7, 4))
-    hp.plot_bands(st.confidence_band(large, "mean_speed_mm_s"), ax=ax, names=ALGORITHM_NAMES)
+    hp.plot_bands(cmp.bands(large, "mean_speed_mm_s"), ax=ax, names=ALGORITHM_NAMES)
     ax.set_ylabel("mean speed of the current trials (mm/s)")
     ax.set_title(f"{large['n_robots'].iloc[0]}-robot swarms, 95 % CI over {_n_seeds(large)} runs", fontsize="medium")
     return fig
@@ -322,7 +332,7 @@ def diversity_runs(pools: pd.DataFrame, algorithms, seeds, *, n_robots, n_iter, 
 
 def diversity_summary(table: pd.DataFrame, pools: pd.DataFrame) -> pd.DataFrame:
     """Final score, fraction of the oracle and mean speed per pool and algorithm, with the pool's diversity."""
-    summ = st.summarise_final(table, [DIVERSITY_METRIC, "frac_oracle", "mean_speed_mm_s"], by=["pool", "algorithm"])
+    summ = cmp.final_summary(table, [DIVERSITY_METRIC, "frac_oracle", "mean_speed_mm_s"], by=["pool", "algorithm"])
     summ.insert(1, "diversity", summ["pool"].map(_diversity_of(pools)))
     return summ
 
@@ -334,7 +344,7 @@ def diversity_paired(table: pd.DataFrame, pools: pd.DataFrame, rng: np.random.Ge
     for p in pools["pool"]:
         for m in (DIVERSITY_METRIC, "frac_oracle"):
             for a, b in (("pso", "cpso"), ("random", "pso")):
-                r = st.paired_comparison(table, m, f"{a}@{p}", f"{b}@{p}", rng=rng)
+                r = _paired_row(table, m, f"{a}@{p}", f"{b}@{p}", rng=rng)
                 prs.append(dict(r, pool=p, diversity=div_of[p]))
     return pd.DataFrame(prs)
 
@@ -396,11 +406,11 @@ def reclustering_runs(recluster, seeds, *, pool, n_robots, n_iter, n_jobs) -> pd
 def reclustering_figure(table: pd.DataFrame, paired: pd.DataFrame):
     """(a) fraction of the oracle per iteration with 95 % bands; (b) each variant minus clustering once."""
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 4.5))
-    hp.plot_bands(st.confidence_band(table, "frac_oracle"), ax=ax0, alpha=0.12)
+    hp.plot_bands(cmp.bands(table, "frac_oracle"), ax=ax0, alpha=0.12)
     ax0.set_ylabel("deployed / oracle")
     ax0.set_title(f"(a) fraction of the oracle per iteration, 95 % CI over {_n_seeds(table)} swarms", fontsize="medium")
     sub = paired[(paired["metric"] == "frac_oracle") & (paired["a"] == "cpso once")]
-    hp.plot_paired_differences(sub, ax=ax1, xlabel="minus 'cpso once': final deployed / oracle")
+    hp.plot_paired_differences(sub, ax=ax1, label_col="b", xlabel="minus 'cpso once': final deployed / oracle")
     ax1.set_title("(b) paired difference to clustering once (bootstrap 95 % CI)", fontsize="medium")
     return fig
 
@@ -447,7 +457,7 @@ def sensing_summary(table: pd.DataFrame, quality: pd.DataFrame) -> pd.DataFrame:
     """Final scores per label, with the landscape correlation of robots in the same group at iteration 0
     (``group_landscape_corr``) and over the swarm (``swarm_landscape_corr``) for the CPSO variants."""
     qs = quality_summary(quality)
-    summ = st.summarise_final(table, ["mean_speed_mm_s", "frac_oracle", "mean_regret_mm_s"])
+    summ = cmp.final_summary(table, ["mean_speed_mm_s", "frac_oracle", "mean_regret_mm_s"])
     summ["group_landscape_corr"] = summ["label"].map({f"cpso[{s}]": qs.loc[s, "within"] for s in qs.index})
     summ["swarm_landscape_corr"] = summ["label"].map({f"cpso[{s}]": qs.loc[s, "overall"] for s in qs.index})
     return summ
@@ -461,7 +471,7 @@ def sensing_figure(paired: pd.DataFrame, quality: pd.DataFrame):
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 4.5))
     # differences to PSO with their CIs (a bar chart of levels would need a cut axis to show them)
     sub = paired[(paired["metric"] == "frac_oracle") & (paired["a"] == "pso")]
-    hp.plot_paired_differences(sub, ax=ax0, xlabel="minus PSO: final deployed / oracle (paired, bootstrap 95 % CI)")
+    hp.plot_paired_differences(sub, ax=ax0, label_col="b", xlabel="minus PSO: final deployed / oracle (paired, bootstrap 95 % CI)")
     ax0.set_title("(a) what each sensing variant adds to PSO ([hidden], [landscape]: upper bounds no robot has)",
                   fontsize="medium")
     ax1.bar(np.arange(len(variants)), qs.loc[variants, "within"], color="C0", label="same group")
@@ -504,7 +514,7 @@ def noise_runs(noise_mm_s, algorithms, seeds, *, pool, n_robots, n_iter, n_jobs)
 
 def noise_summary(table: pd.DataFrame) -> pd.DataFrame:
     """Final fraction of the oracle, deployed, measured and true speed per algorithm and noise level."""
-    return st.summarise_final(table, ["frac_oracle", "mean_deployed_mm_s", "mean_speed_mm_s", "mean_true_speed_mm_s"],
+    return cmp.final_summary(table, ["frac_oracle", "mean_deployed_mm_s", "mean_speed_mm_s", "mean_true_speed_mm_s"],
                               by=["algorithm", "noise_mm_s"])
 
 
@@ -514,11 +524,11 @@ def noise_paired(table: pd.DataFrame, noise_mm_s, algorithms, rng: np.random.Gen
     prs = []
     for s in noise_mm_s:
         for a, b in (("pso", "cpso"), ("random", "pso"), ("random", "sa")):
-            prs.append(dict(st.paired_comparison(table, "frac_oracle", f"{a} noise {s:g}", f"{b} noise {s:g}",
+            prs.append(dict(_paired_row(table, "frac_oracle", f"{a} noise {s:g}", f"{b} noise {s:g}",
                                                  rng=rng), noise_mm_s=s))
         if s > 0:
             for a in algorithms:
-                prs.append(dict(st.paired_comparison(table, "frac_oracle", f"{a} noise 0", f"{a} noise {s:g}",
+                prs.append(dict(_paired_row(table, "frac_oracle", f"{a} noise 0", f"{a} noise {s:g}",
                                                      rng=rng), noise_mm_s=s))
     return pd.DataFrame(prs)
 
@@ -611,7 +621,7 @@ def confirm_best(configs, sel: pd.DataFrame, best: dict, seeds, *, metric: str, 
                          "ci_lo": 0.0, "ci_hi": 0.0, "note": "Table I is the best setting"})
             continue
         for stage, t in (("select", sel), ("confirm", conf)):
-            r = st.paired_comparison(t, metric, TABLE_I[a], best[a], rng=rng)
+            r = _paired_row(t, metric, TABLE_I[a], best[a], rng=rng)
             rows.append(dict(r, algorithm=a, best=best[a], paper=TABLE_I[a], stage=stage, note=""))
     return pd.DataFrame(rows)
 
