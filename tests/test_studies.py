@@ -11,14 +11,6 @@ from hexlib.studies import SENSING, initial_grouping_quality, study_cell, study_
 from hexlib.sweep import run_sweep
 
 
-@pytest.fixture
-def syn_pool(tmp_path, monkeypatch):
-    A.save_atlas(A.synthetic_atlas(40, np.random.default_rng(0), pool="syn"), tmp_path / "syn.npz")
-    A.save_atlas(A.synthetic_atlas(1, np.random.default_rng(0), pool="syn0", diversity=0.0), tmp_path / "syn0.npz")
-    monkeypatch.setattr(A, "ATLAS_DIR", tmp_path)
-    return "syn"
-
-
 def test_random_search_draws_uniform_and_keeps_best(syn_pool):
     atlas = A.load_atlas(syn_pool)
     obj = A.AtlasObjective(atlas, np.arange(10))

@@ -6,21 +6,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-import pytest
 
-import hexlib.atlas as A
 from hexlib import studies as st
 from hexlib.book import setup
 from hexlib.book import studies_report as sr
 from hexlib.comparisons import final_summary, final_values
-
-
-@pytest.fixture
-def syn_pool(tmp_path, monkeypatch):
-    A.save_atlas(A.synthetic_atlas(40, np.random.default_rng(0), pool="syn"), tmp_path / "syn.npz")
-    A.save_atlas(A.synthetic_atlas(30, np.random.default_rng(1), pool="syn2", diversity=2.0), tmp_path / "syn2.npz")
-    monkeypatch.setattr(A, "ATLAS_DIR", tmp_path)
-    return "syn"
 
 
 def test_overlap_report_rows_saved_and_staged(syn_pool, tmp_path):
