@@ -53,7 +53,7 @@ class Quote:
     digits: str
     place: Place | None = None
     scale: float = 1.0       # 100 when the narrative quotes a fraction as a percentage
-    candidates: int = 0
+    candidates: int = 0      # matching tokens in the output chosen (> 1: which one is quoted is a guess)
 
     @property
     def decimals(self) -> int:
@@ -117,7 +117,10 @@ def trace(nb: dict) -> list[Quote]:
             for scale in (1.0, 100.0):
                 hits = [p for k in before for p, v in by_cell[k] if _matches(q, v, scale)]
                 if hits:
-                    q.place, q.scale, q.candidates = hits[0], scale, len(hits)
+                    first = hits[0]
+                    # ambiguity within the output chosen (its HTML twin of a table repeats every number)
+                    q.place, q.scale = first, scale
+                    q.candidates = sum(1 for h in hits if (h.cell, h.output, h.key) == (first.cell, first.output, first.key))
                     break
             quotes.append(q)
     return quotes
@@ -231,7 +234,8 @@ def main(argv=None) -> int:
     print(f"{len(carried) + len(untraced)} narrative numbers: {len(carried) - len(changed) - len(gone)} unchanged, "
           f"{len(changed)} changed, {len(gone)} whose output place is gone, {len(untraced)} not traced")
     for c in changed:
-        print(f"  {'SIGN ' if c.flag else ''}cell {c.quote.cell}: {c.old} -> {c.new}   ...{c.context}...")
+        many = f" (first of {c.quote.candidates} matching tokens of its output)" if c.quote.candidates > 1 else ""
+        print(f"  {'SIGN ' if c.flag else ''}cell {c.quote.cell}: {c.old} -> {c.new}{many}   ...{c.context}...")
     for c in gone:
         print(f"  GONE cell {c.quote.cell}: {c.old}   ...{c.context}...")
     for q in untraced:
