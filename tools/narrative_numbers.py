@@ -65,7 +65,8 @@ class Quote:
 
 
 def _outputs(nb: dict):
-    """(Place-less key, text) of every text output of every code cell, in order."""
+    """(code cell index, output index, MIME key, text) of every text output, in order: a cell's outputs
+    in turn, each its stream text, then text/plain, text/markdown, text/html."""
     for i, c in enumerate(nb["cells"]):
         if c["cell_type"] != "code":
             continue
@@ -78,7 +79,7 @@ def _outputs(nb: dict):
 
 
 def output_tokens(nb: dict) -> dict[Place, float]:
-    """Every number token of the outputs, by place."""
+    """Every number token of the outputs, by place, in :func:`_outputs` order."""
     out = {}
     for i, j, key, text in _outputs(nb):
         for k, m in enumerate(OUTPUT_NUMBER.finditer(text)):
@@ -90,7 +91,7 @@ def _matches(q: Quote, v: float, scale: float) -> bool:
     x = v * scale
     if q.sign == "" and x < 0:   # an unsigned narrative number may quote a magnitude
         x = -x
-    return abs(round(x, q.decimals) - q.value) < 0.5 * 10 ** -q.decimals * 1e-6 + 1e-12
+    return abs(round(x, q.decimals) - q.value) < 1e-12   # equal at the narrative's precision
 
 
 def trace(nb: dict) -> list[Quote]:
@@ -98,10 +99,8 @@ def trace(nb: dict) -> list[Quote]:
     prints the value at the narrative's precision; percentages of printed fractions count). Nearest
     code cell first; within a cell the first token; text/plain before HTML. Numbers in LaTeX and in
     inline code are parameters and formulas, not quotes: skipped."""
-    tokens = output_tokens(nb)
     by_cell: dict[int, list[tuple[Place, float]]] = {}
-    order = {"stream": 0, "text/plain": 1, "text/markdown": 2, "text/html": 3}
-    for p, v in sorted(tokens.items(), key=lambda kv: (kv[0].cell, kv[0].output, order[kv[0].key], kv[0].token)):
+    for p, v in output_tokens(nb).items():   # already in output order
         by_cell.setdefault(p.cell, []).append((p, v))
     quotes = []
     for i, c in enumerate(nb["cells"]):
