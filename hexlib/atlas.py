@@ -45,6 +45,7 @@ __all__ = [
     "ATLAS_FREQS_HZ", "ATLAS_DUTIES", "POOLS", "CHANNELS", "Atlas", "AtlasObjective",
     "load_atlas", "save_atlas", "synthetic_atlas", "hidden_parameters", "atlas_path", "pool_robots",
     "AtlasError", "StaleAtlasError", "pool_digest", "check_atlas", "fidelity_check",
+    "POOLS_V2", "load_atlas_v2", "v2_status", "v2_parts", "canonical",
 ]
 
 
@@ -215,6 +216,9 @@ class Atlas:
     hidden: np.ndarray
     hidden_names: tuple
     meta: dict = field(default_factory=dict)
+    #: atlas-v2: the standard error of each node's speed (the mean of its members), shape of
+    #: ``speed_mm_s``; None for atlas-v1 files (one member per node, no uncertainty stored)
+    speed_se_mm_s: np.ndarray | None = None
 
     @property
     def fingerprint(self) -> dict | None:
@@ -407,6 +411,8 @@ def content_digest(atlas: Atlas) -> str:
     h = hashlib.sha256()
     for arr in (atlas.speed_mm_s, atlas.channels, atlas.valid, atlas.hidden, atlas.frequency_hz, atlas.duty_cycle):
         h.update(np.ascontiguousarray(arr).tobytes())
+    if atlas.speed_se_mm_s is not None:  # atlas-v1 digests stay what they were
+        h.update(np.ascontiguousarray(atlas.speed_se_mm_s).tobytes())
     return h.hexdigest()
 
 
@@ -564,3 +570,203 @@ def fidelity_check(atlas: Atlas, n_points: int, rng: np.random.Generator):
     v_atl = AtlasObjective(atlas, ridx).true_speed(f, d)
     return pd.DataFrame({"robot": ridx, "frequency_hz": f, "duty_cycle": d,
                          "simulated_mm_s": v_sim, "atlas_mm_s": v_atl, "error_mm_s": v_atl - v_sim})
+
+
+# ---------------------------------------------------------------------------- atlas-v2: nodes with their SE
+#: atlas-v2 (amendment 2 of data/claims.toml, issue "every speed a measurement with its uncertainty"):
+#: every node is the mean of ATLAS_V2_MEMBERS drive-phase members (hexlib.model.sim.Ensemble, kind
+#: "phase": member 0 is the plain trial, member 1 starts the drive frac(0.618...) periods later), stored
+#: with its standard error |m0 - m1| / 2 (the SD of two values over sqrt(2))
+ATLAS_V2_VERSION = "atlas-v2"
+ATLAS_V2_MEMBERS = 2
+#: robots per part file: a part is built, checked and committed whole (~25 min on 2 cores), so a build
+#: that spans sessions or machines loses at most one part, and each part records its own environment
+ATLAS_V2_PART = 100
+#: name -> (diversity, n_robots, seed); robot k is robot k of sample_swarm(n_robots, default_rng(seed))
+POOLS_V2 = {
+    "d1.0": (1.0, 1600, 61001),
+}
+
+
+def atlas_v2_dir(pool: str, directory=None) -> Path:
+    """The folder of the part files of an atlas-v2 pool: ``<ATLAS_DIR>/v2/<pool>/``."""
+    return Path(directory or ATLAS_DIR) / "v2" / pool
+
+
+def _check_v2_pool(pool: str) -> tuple:
+    if pool not in POOLS_V2:
+        raise ValueError(f"pool={pool!r}: valid atlas-v2 pools are {sorted(POOLS_V2)}")
+    return POOLS_V2[pool]
+
+
+def v2_parts(pool: str) -> list[tuple[int, int]]:
+    """The (start, stop) robot ranges of the part files of an atlas-v2 pool."""
+    n = _check_v2_pool(pool)[1]
+    return [(a, min(a + ATLAS_V2_PART, n)) for a in range(0, n, ATLAS_V2_PART)]
+
+
+def v2_part_path(pool: str, start: int, stop: int, directory=None) -> Path:
+    return atlas_v2_dir(pool, directory) / f"robots_{start:05d}-{stop - 1:05d}.npz"
+
+
+def v2_pool_robots(pool: str, start: int = 0, stop: int | None = None):
+    """Robots ``start:stop`` of an atlas-v2 pool, regenerated from its seed."""
+    from .swarm import sample_swarm
+
+    diversity, n, seed = _check_v2_pool(pool)
+    return sample_swarm(n, np.random.default_rng(seed), diversity=diversity)[start:stop]
+
+
+def canonical(obj):
+    """Plain JSON-able data with one form per value: every real number a float (115 == 115.0), tuples
+    and arrays as lists, dataclasses as {"type": name, fields...}. Digests hash this, not ``repr()``."""
+    import dataclasses
+    import numbers
+
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        out = {"type": type(obj).__name__}
+        out.update({f.name: canonical(getattr(obj, f.name)) for f in dataclasses.fields(obj)})
+        return out
+    if isinstance(obj, dict):
+        return {str(k): canonical(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [canonical(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [canonical(v) for v in obj.tolist()]
+    if isinstance(obj, (bool, np.bool_)) or obj is None or isinstance(obj, str):
+        return bool(obj) if isinstance(obj, np.bool_) else obj
+    if isinstance(obj, numbers.Real):
+        return float(obj)
+    raise TypeError(f"canonical: cannot represent {type(obj).__name__} {obj!r}")
+
+
+def v2_part_inputs(pool: str, start: int, stop: int) -> dict:
+    """Everything that determines one atlas-v2 part, as canonical data (see :func:`canonical`)."""
+    from .model import MODEL_VERSION
+    from .model.sim import Ensemble, SimSettings
+
+    diversity, n, seed = _check_v2_pool(pool)
+    return canonical({
+        "pool": pool, "diversity": diversity, "n_robots": n, "seed": seed, "start": start, "stop": stop,
+        "robots": v2_pool_robots(pool, start, stop), "model_version": MODEL_VERSION,
+        "settings": SimSettings(), "atlas_version": ATLAS_V2_VERSION, "members": ATLAS_V2_MEMBERS,
+        "ensemble": Ensemble.full(ATLAS_V2_MEMBERS),
+        "frequency_hz": ATLAS_FREQS_HZ, "duty_cycle": ATLAS_DUTIES,
+        "channels": [c.record() for c in CHANNELS],
+    })
+
+
+def v2_part_digest(pool: str, start: int, stop: int) -> str:
+    """sha256 of :func:`v2_part_inputs`: a part whose stored digest differs is stale."""
+    return hashlib.sha256(json.dumps(v2_part_inputs(pool, start, stop), sort_keys=True).encode()).hexdigest()
+
+
+def _arrays_sha256(arrays: dict) -> str:
+    h = hashlib.sha256()
+    for key in sorted(arrays):
+        a = np.ascontiguousarray(arrays[key])
+        h.update(f"{key}|{a.dtype.str}|{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+_V2_ARRAYS = ("speed_mm_s", "speed_se_mm_s", "channels", "valid", "hidden", "frequency_hz", "duty_cycle")
+
+
+def save_v2_part(path, arrays: dict, meta: dict) -> Path:
+    """Write one part: its arrays (channels as float32) and meta with the sha256 of the arrays."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays = dict(arrays, channels=np.asarray(arrays["channels"], np.float32))
+    meta = dict(meta, content_sha256=_arrays_sha256(arrays))
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez_compressed(tmp, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
+    os.replace(tmp, path)  # a killed build never leaves a half-written part under the real name
+    return path
+
+
+def read_v2_part(path: Path, pool: str, start: int, stop: int, *, check: bool = True) -> tuple[dict, dict]:
+    """(arrays, meta) of one part, its content hash, shapes and grid checked; with ``check`` its inputs
+    digest against today's model. Every failure names the file and the command that rebuilds it."""
+    import zipfile
+
+    fix = f"rebuild it with `python -m hexlib.atlas_build build-v2 --pool {pool}` (deletes nothing else)"
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = set(_V2_ARRAYS + ("meta",)) - set(z.files)
+            if missing:
+                raise AtlasError(f"{path} is not an atlas-v2 part (missing arrays {sorted(missing)}); {fix}")
+            meta = json.loads(str(z["meta"]))
+            arrays = {k: z[k] for k in _V2_ARRAYS}
+    except AtlasError:
+        raise
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, json.JSONDecodeError) as e:
+        raise AtlasError(f"{path} cannot be read as an atlas-v2 part ({type(e).__name__}); {fix}") from None
+    if _arrays_sha256(arrays) != meta.get("content_sha256"):
+        raise AtlasError(f"{path}: its arrays do not match their stored sha256 (edited or damaged file); {fix}")
+    if (meta.get("pool"), meta.get("start"), meta.get("stop")) != (pool, start, stop):
+        raise AtlasError(f"{path} holds pool {meta.get('pool')!r} robots {meta.get('start')}..{meta.get('stop')}, "
+                         f"not {pool!r} {start}..{stop} (copied or renamed file?); {fix}")
+    if not (np.array_equal(arrays["frequency_hz"], ATLAS_FREQS_HZ) and np.array_equal(arrays["duty_cycle"], ATLAS_DUTIES)):
+        raise AtlasError(f"{path}: its grid ({arrays['frequency_hz'].size} x {arrays['duty_cycle'].size}) is not "
+                         f"today's ({ATLAS_FREQS_HZ.size} x {ATLAS_DUTIES.size}); {fix}")
+    n, nf, nd, nc = stop - start, ATLAS_FREQS_HZ.size, ATLAS_DUTIES.size, len(meta.get("channels", []))
+    expect = {"speed_mm_s": (n, nf, nd), "speed_se_mm_s": (n, nf, nd), "channels": (n, nf, nd, nc), "valid": (n,)}
+    for key, shape in expect.items():
+        if arrays[key].shape != shape:
+            raise AtlasError(f"{path}: array {key} has shape {arrays[key].shape}, expected {shape}; {fix}")
+    if check and meta.get("inputs_digest") != v2_part_digest(pool, start, stop):
+        raise StaleAtlasError(f"{path} is stale: built from other inputs than today's model (robot parameter "
+                              f"files, model version, settings, grid or pool changed); {fix}")
+    return arrays, meta
+
+
+def v2_status(pool: str, directory=None) -> dict:
+    """Per part (start, stop): "ok", "missing", "stale" or "unreadable"."""
+    out = {}
+    for a, b in v2_parts(pool):
+        path = v2_part_path(pool, a, b, directory)
+        if not path.exists():
+            out[(a, b)] = "missing"
+            continue
+        try:
+            read_v2_part(path, pool, a, b)
+            out[(a, b)] = "ok"
+        except StaleAtlasError:
+            out[(a, b)] = "stale"
+        except AtlasError:
+            out[(a, b)] = "unreadable"
+    return out
+
+
+def load_atlas_v2(pool: str = "d1.0", directory=None, *, partial: bool = False) -> Atlas:
+    """The atlas-v2 pool assembled from its part files (every part's content hash and inputs digest
+    checked). ``partial=True`` loads the parts that exist (for inspection during a build); otherwise a
+    missing part is an error naming the parts and the build command. ``meta["environments"]`` maps
+    each part's first robot to the environment fingerprint that built it."""
+    diversity = _check_v2_pool(pool)[0]
+    parts, missing = [], []
+    for a, b in v2_parts(pool):
+        path = v2_part_path(pool, a, b, directory)
+        if path.exists():
+            parts.append(((a, b),) + read_v2_part(path, pool, a, b))
+        else:
+            missing.append(f"{a}-{b - 1}")
+    if missing and not partial:
+        raise FileNotFoundError(f"atlas-v2 pool {pool!r}: parts of robots {', '.join(missing)} are missing in "
+                                f"{atlas_v2_dir(pool, directory)}; build them with `python -m hexlib.atlas_build "
+                                f"build-v2 --pool {pool}` (resumable, ~25 min per part on 2 cores)")
+    if not parts:
+        raise FileNotFoundError(f"atlas-v2 pool {pool!r}: no part in {atlas_v2_dir(pool, directory)}")
+    cat = {k: np.concatenate([arr[k] for _, arr, _ in parts]) for k in ("speed_mm_s", "speed_se_mm_s", "channels",
+                                                                       "valid", "hidden")}
+    meta0 = parts[0][2]
+    meta = {"pool": pool, "diversity": diversity, "version": ATLAS_V2_VERSION, "members": ATLAS_V2_MEMBERS,
+            "robot_ranges": [list(r) for r, _, _ in parts], "channels": meta0["channels"],
+            "hidden_names": meta0["hidden_names"],
+            "environments": {str(r[0]): m.get("environment") for r, _, m in parts},
+            "inputs_digest": [m["inputs_digest"] for _, _, m in parts]}
+    return Atlas(pool=pool, diversity=diversity, frequency_hz=ATLAS_FREQS_HZ.copy(), duty_cycle=ATLAS_DUTIES.copy(),
+                 speed_mm_s=cat["speed_mm_s"], channels=cat["channels"].astype(float),
+                 channel_names=tuple(meta0["channels"]), valid=cat["valid"], hidden=cat["hidden"],
+                 hidden_names=tuple(meta0["hidden_names"]), meta=meta, speed_se_mm_s=cat["speed_se_mm_s"])
