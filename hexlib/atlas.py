@@ -452,15 +452,26 @@ class AtlasObjective(SwarmObjective):
         robot's whole tabulated speed landscape: the similarity the clustering is trying to guess).
     noise_mm_s : float >= 0
         Standard deviation of the outside observer's Gaussian speed-measurement noise (mm/s).
+    trial_spread : bool
+        atlas-v2 only: replay each node's single-trial spread (the SD of one member around the
+        tabulated mean, ``speed_se_mm_s * sqrt(members)``, interpolated like the speed) as seeded
+        Gaussian noise, so a tabulated trial scatters as a simulated one does; :meth:`true_speed`
+        stays the tabulated mean.
 
     The search box must lie inside the atlas grid; by default it is :data:`DEFAULT_BOUNDS`, the
     optimisers' box, which coincides with the grid (50-1000 Hz, 0.1-0.9).
     """
 
-    def __init__(self, atlas: Atlas, robots, feature=None, noise_mm_s: float = 0.0):
+    def __init__(self, atlas: Atlas, robots, feature=None, noise_mm_s: float = 0.0, trial_spread: bool = False):
         super().__init__(noise_mm_s=noise_mm_s)
         if not isinstance(atlas, Atlas):
             raise ValueError(f"atlas must be a hexlib.atlas.Atlas, got {type(atlas).__name__}")
+        if not isinstance(trial_spread, (bool, np.bool_)):
+            raise ValueError(f"trial_spread must be True or False, got {trial_spread!r}")
+        if trial_spread and atlas.speed_se_mm_s is None:
+            raise ValueError(f"trial_spread=True needs an atlas-v2 (nodes with their SE); pool {atlas.pool!r} is "
+                             f"{atlas.meta.get('version', 'atlas-v1')}: load it with hexlib.atlas.load_atlas_v2")
+        self.trial_spread = bool(trial_spread)
         self.atlas = atlas
         self.robots = atlas._idx(robots)
         if self.robots.size == 0:
@@ -506,6 +517,10 @@ class AtlasObjective(SwarmObjective):
             if len(idx) == 1:
                 self._feature_table = self._feature_table[..., 0]
         self._speed_table = atlas.speed_mm_s[self.robots]
+        self._sd_table = None
+        if self.trial_spread:
+            members = int(atlas.meta.get("members", ATLAS_V2_MEMBERS))
+            self._sd_table = atlas.speed_se_mm_s[self.robots] * np.sqrt(members)
 
     @property
     def n_robots(self) -> int:
@@ -541,15 +556,21 @@ class AtlasObjective(SwarmObjective):
                 feat = _bilinear(g_f, g_d, self._feature_table, frequency_hz, duty_cycle)
         return speed, feat
 
+    def _trial_sd(self, frequency_hz, duty_cycle):
+        if self._sd_table is None:
+            return None
+        return _bilinear(self.atlas.frequency_hz, self.atlas.duty_cycle, self._sd_table, frequency_hz, duty_cycle)
+
     def subset(self, robots) -> AtlasObjective:
         """The objective of the swarm members at positions ``robots`` (numpy positions: -1 is the last)."""
         idx = check_indices(robots, "robots", self.n_robots, negative=True,
                             what=f"positions in this swarm of {self.n_robots}")
-        return AtlasObjective(self.atlas, self.robots[idx], feature=self.feature, noise_mm_s=self.noise_mm_s)
+        return AtlasObjective(self.atlas, self.robots[idx], feature=self.feature, noise_mm_s=self.noise_mm_s,
+                              trial_spread=self.trial_spread)
 
     def __repr__(self):
         return (f"AtlasObjective(pool={self.atlas.pool!r}, n_robots={self.n_robots}, "
-                f"feature={self.feature!r}, noise_mm_s={self.noise_mm_s})")
+                f"feature={self.feature!r}, noise_mm_s={self.noise_mm_s}, trial_spread={self.trial_spread})")
 
 
 def fidelity_check(atlas: Atlas, n_points: int, rng: np.random.Generator):

@@ -79,3 +79,40 @@ def test_canonical_inputs():
         A.canonical(object())
     with pytest.raises(ValueError, match="valid atlas-v2 pools"):
         A.v2_parts("d9.9")
+
+
+def _syn_v2(seed=0):
+    rng = np.random.default_rng(seed)
+    a = A.synthetic_atlas(6, rng)
+    se = rng.uniform(0.0, 0.5, a.speed_mm_s.shape)
+    return A.Atlas(**{**a.__dict__, "speed_se_mm_s": se, "meta": dict(a.meta, members=2)})
+
+
+def test_trial_spread_replays_the_single_trial_sd():
+    a = _syn_v2()
+    obj = A.AtlasObjective(a, [1, 1, 1, 1] * 2000, trial_spread=True)
+    f, d = a.frequency_hz[7], a.duty_cycle[3]
+    v = obj.evaluate(f, d, rng=np.random.default_rng(1)).speed_mm_s
+    sd = a.speed_se_mm_s[1, 7, 3] * np.sqrt(2)
+    assert abs(v.mean() - a.speed_mm_s[1, 7, 3]) < 4 * sd / np.sqrt(v.size)
+    assert abs(v.std(ddof=1) / sd - 1) < 4 / np.sqrt(2 * v.size)      # the SE of an SD estimate
+    np.testing.assert_array_equal(obj.true_speed(f, d), a.speed_mm_s[1, 7, 3])  # scoring stays noise-free
+    mid = 0.5 * (a.frequency_hz[7] + a.frequency_hz[8])  # between nodes the SD is interpolated as the speed is
+    np.testing.assert_allclose(obj._trial_sd(np.full(obj.n_robots, mid), np.full(obj.n_robots, d))[0],
+                               np.sqrt(2) * 0.5 * (a.speed_se_mm_s[1, 7, 3] + a.speed_se_mm_s[1, 8, 3]))
+    same = [A.AtlasObjective(a, [0, 2], trial_spread=True).evaluate(f, d, rng=np.random.default_rng(5)).speed_mm_s
+            for _ in range(2)]
+    np.testing.assert_array_equal(*same)  # seeded
+    assert obj.subset([0, 1]).trial_spread
+    plain = A.AtlasObjective(a, [0, 2])
+    np.testing.assert_array_equal(plain.evaluate(f, d).speed_mm_s, a.speed_mm_s[[0, 2], 7, 3])  # draws nothing
+
+
+def test_trial_spread_refusals():
+    a = _syn_v2()
+    with pytest.raises(ValueError, match="rng must be given"):
+        A.AtlasObjective(a, [0], trial_spread=True).evaluate(300.0, 0.5)
+    with pytest.raises(ValueError, match="trial_spread must be True or False"):
+        A.AtlasObjective(a, [0], trial_spread="yes")
+    with pytest.raises(ValueError, match="needs an atlas-v2"):
+        A.AtlasObjective(A.synthetic_atlas(2, np.random.default_rng(0)), [0], trial_spread=True)

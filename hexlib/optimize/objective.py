@@ -83,6 +83,11 @@ class SwarmObjective(abc.ABC):
     def _speed(self, frequency_hz, duty_cycle, need_feature):
         """Return ``(speed_mm_s (n,), feature or None)`` without observation noise."""
 
+    def _trial_sd(self, frequency_hz, duty_cycle) -> np.ndarray | None:
+        """Standard deviation of a single trial around :meth:`_speed` per robot, replayed as seeded
+        noise by :meth:`evaluate`; None (the default) when the speeds already are single trials."""
+        return None
+
     def subset(self, robots) -> SwarmObjective:
         """A new objective with only the robots at the given indices (optional)."""
         raise NotImplementedError(f"{type(self).__name__} does not support subset()")
@@ -123,6 +128,13 @@ class SwarmObjective(abc.ABC):
             raise ValueError(
                 f"objective returned non-finite speeds for robots {np.flatnonzero(~np.isfinite(speed)).tolist()}"
             )
+        spread = self._trial_sd(f, d)
+        if spread is not None:  # drawn before the observation noise; nothing is drawn without it
+            if rng is None:
+                raise ValueError(f"rng must be given (numpy.random.Generator): {type(self).__name__} replays "
+                                 "each trial's spread")
+            check_generator(rng)
+            speed = speed + spread * rng.standard_normal(n)
         noise = getattr(self, "noise_mm_s", 0.0)
         if noise > 0:
             if rng is None:
