@@ -630,12 +630,17 @@ def v2_part_path(pool: str, start: int, stop: int, directory=None) -> Path:
     return atlas_v2_dir(pool, directory) / f"robots_{start:05d}-{stop - 1:05d}.npz"
 
 
+_V2_ROBOTS: dict = {}
+
+
 def v2_pool_robots(pool: str, start: int = 0, stop: int | None = None):
-    """Robots ``start:stop`` of an atlas-v2 pool, regenerated from its seed."""
+    """Robots ``start:stop`` of an atlas-v2 pool, regenerated from its seed (memoised per pool entry)."""
     from .swarm import sample_swarm
 
-    diversity, n, seed = _check_v2_pool(pool)
-    return sample_swarm(n, np.random.default_rng(seed), diversity=diversity)[start:stop]
+    diversity, n, seed = key = _check_v2_pool(pool)
+    if _V2_ROBOTS.get(pool, (None,))[0] != key:
+        _V2_ROBOTS[pool] = (key, sample_swarm(n, np.random.default_rng(seed), diversity=diversity))
+    return _V2_ROBOTS[pool][1][start:stop]
 
 
 def canonical(obj):
@@ -766,9 +771,13 @@ def load_atlas_v2(pool: str = "d1.0", directory=None, *, partial: bool = False) 
     missing part is an error naming the parts and the build command. ``meta["environments"]`` maps
     each part's first robot to the environment fingerprint that built it."""
     diversity = _check_v2_pool(pool)[0]
+    paths = {r: v2_part_path(pool, *r, directory) for r in v2_parts(pool)}
+    stats = tuple((str(p), p.stat().st_mtime_ns, p.stat().st_size) if p.exists() else (str(p),) for p in paths.values())
+    key = ("v2", pool, POOLS_V2[pool], partial, stats)
+    if key in _CACHE:  # same files, same pool entry: already checked
+        return _CACHE[key]
     parts, missing = [], []
-    for a, b in v2_parts(pool):
-        path = v2_part_path(pool, a, b, directory)
+    for (a, b), path in paths.items():
         if path.exists():
             parts.append(((a, b),) + read_v2_part(path, pool, a, b))
         else:
@@ -787,7 +796,9 @@ def load_atlas_v2(pool: str = "d1.0", directory=None, *, partial: bool = False) 
             "hidden_names": meta0["hidden_names"],
             "environments": {str(r[0]): m.get("environment") for r, _, m in parts},
             "inputs_digest": [m["inputs_digest"] for _, _, m in parts]}
-    return Atlas(pool=pool, diversity=diversity, frequency_hz=ATLAS_FREQS_HZ.copy(), duty_cycle=ATLAS_DUTIES.copy(),
-                 speed_mm_s=cat["speed_mm_s"], channels=cat["channels"].astype(float),
-                 channel_names=tuple(meta0["channels"]), valid=cat["valid"], hidden=cat["hidden"],
-                 hidden_names=tuple(meta0["hidden_names"]), meta=meta, speed_se_mm_s=cat["speed_se_mm_s"])
+    _CACHE[key] = Atlas(pool=pool, diversity=diversity, frequency_hz=ATLAS_FREQS_HZ.copy(),
+                        duty_cycle=ATLAS_DUTIES.copy(), speed_mm_s=cat["speed_mm_s"],
+                        channels=cat["channels"].astype(float), channel_names=tuple(meta0["channels"]),
+                        valid=cat["valid"], hidden=cat["hidden"], hidden_names=tuple(meta0["hidden_names"]),
+                        meta=meta, speed_se_mm_s=cat["speed_se_mm_s"])
+    return _CACHE[key]

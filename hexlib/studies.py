@@ -69,11 +69,26 @@ _DEFAULTS = dict(
 )
 
 
+#: keys a configuration holds only when they differ from these defaults, so the tables and cache keys
+#: of every study run before they existed stay what they were: ``atlas`` "v2" reads the pool's atlas-v2
+#: (:func:`hexlib.atlas.load_atlas_v2`), ``trial_spread`` replays each node's single-trial spread
+#: (:class:`hexlib.atlas.AtlasObjective`; atlas-v2 only)
+_OPTIONAL = dict(atlas="v1", trial_spread=False)
+
+
 def study_config(**kw) -> dict:
     """A complete, validated study configuration (defaults: Table I weights, 50 robots x 50 trials)."""
-    unknown = set(kw) - set(_DEFAULTS)
+    unknown = set(kw) - set(_DEFAULTS) - set(_OPTIONAL)
     if unknown:
-        raise ValueError(f"unknown configuration keys {sorted(unknown)}; valid keys are {sorted(_DEFAULTS)}")
+        raise ValueError(f"unknown configuration keys {sorted(unknown)}; valid keys are {sorted({**_DEFAULTS, **_OPTIONAL})}")
+    for key, default in _OPTIONAL.items():
+        if key in kw and kw[key] == default and type(kw[key]) is type(default):
+            del kw[key]
+    check_choice(kw.get("atlas", "v1"), "atlas", ("v1", "v2"))
+    if not isinstance(kw.get("trial_spread", False), bool):
+        raise ValueError(f"trial_spread must be True or False, got {kw['trial_spread']!r}")
+    if kw.get("trial_spread") and kw.get("atlas") != "v2":
+        raise ValueError("trial_spread=True needs atlas='v2' (the atlas-v1 pools store no per-node SE)")
     c = dict(_DEFAULTS, **kw)
     check_choice(c["algorithm"], "algorithm", ALGORITHMS)
     check_choice(c["sensing"], "sensing", tuple(SENSING))
@@ -115,29 +130,39 @@ def simulator_cell(config: dict, rng: np.random.Generator) -> pd.DataFrame:
     return _scored_run(config, rng, simulator=True)
 
 
+def study_atlas(config: dict):
+    """The atlas a (complete) study configuration reads: its pool's atlas-v1 or, with atlas "v2", atlas-v2."""
+    if config.get("atlas", "v1") == "v2":
+        from .atlas import load_atlas_v2
+
+        return load_atlas_v2(config["pool"])
+    return load_atlas(config["pool"])
+
+
 def run_detail(config: dict, rng: np.random.Generator, simulator: bool = False):
     """The optimiser run behind :func:`study_cell` (or :func:`simulator_cell`): returns
     ``(result, atlas, robots, objective)`` so per-robot details (acceptances, groups) can be read from
     exactly the swarm, start and random stream of the cell with the same ``rng``."""
     check_generator(rng)
     config = study_config(**config)
-    atlas = load_atlas(config["pool"])
+    atlas = study_atlas(config)
     cpso = config["algorithm"] == "cpso"
     if simulator:
-        from .atlas import pool_robots
+        from .atlas import pool_robots, v2_pool_robots
         from .optimize import RobotSwarmObjective
         if config["noise_mm_s"] != 0:
             raise ValueError("simulator_cell supports noise_mm_s = 0 only (scores need the true speed)")
         if cpso and config["sensing"] not in ("feature", "speed"):
             raise ValueError(f"simulator_cell: sensing={config['sensing']!r} is atlas-only; use 'feature' or 'speed'")
-        pool = pool_robots(config["pool"])
+        pool = v2_pool_robots(config["pool"]) if config.get("atlas") == "v2" else pool_robots(config["pool"])
 
     def make_swarm(swarm_rng):
         robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
         if simulator:
             return robots, RobotSwarmObjective([pool[i] for i in robots], feature=PAPER_SENSOR if cpso else None)
         feature = SENSING[config["sensing"]][0] if cpso else None
-        return robots, AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"])
+        return robots, AtlasObjective(atlas, robots, feature=feature, noise_mm_s=config["noise_mm_s"],
+                                      trial_spread=config.get("trial_spread", False))
 
     cell = run_cell(make_swarm, study_optimizer(config), config["n_iter"], rng)
     return cell.result, atlas, cell.robots, cell.objective
@@ -215,8 +240,9 @@ def study_version(configs) -> str:
     computed before."""
     from .atlas import content_digest
 
-    pools = sorted({c["pool"] for c in configs})
-    atlases = ",".join(f"{p}={content_digest(load_atlas(p))[:16]}" for p in pools)
+    pools = sorted({(c["pool"], c.get("atlas", "v1")) for c in configs})
+    atlases = ",".join(f"{p}{'' if v == 'v1' else ':' + v}={content_digest(study_atlas({'pool': p, 'atlas': v}))[:16]}"
+                       for p, v in pools)
     return f"{STUDY_VERSION}|{atlases}|{PAPER_FEATURE}"
 
 

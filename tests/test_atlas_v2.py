@@ -116,3 +116,23 @@ def test_trial_spread_refusals():
         A.AtlasObjective(a, [0], trial_spread="yes")
     with pytest.raises(ValueError, match="needs an atlas-v2"):
         A.AtlasObjective(A.synthetic_atlas(2, np.random.default_rng(0)), [0], trial_spread=True)
+
+
+def test_studies_read_atlas_v2_with_trial_spread(monkeypatch):
+    from hexlib import studies
+
+    syn = _syn_v2(3)
+    monkeypatch.setattr(A, "load_atlas_v2", lambda pool, directory=None, partial=False: syn)
+    # the old keys and tables are untouched: defaults of the optional keys are dropped
+    assert studies.study_config(atlas="v1", trial_spread=False) == studies.study_config()
+    with pytest.raises(ValueError, match="needs atlas='v2'"):
+        studies.study_config(trial_spread=True)
+    with pytest.raises(ValueError, match="atlas"):
+        studies.study_config(atlas="v3")
+    cfg = dict(algorithm="pso", n_robots=4, n_iter=3, atlas="v2")
+    plain = studies.study_cell(dict(cfg), np.random.default_rng(7))
+    np.testing.assert_array_equal(plain["mean_speed_mm_s"], plain["mean_true_speed_mm_s"])
+    spread = [studies.study_cell(dict(cfg, trial_spread=True), np.random.default_rng(7)) for _ in range(2)]
+    assert spread[0].equals(spread[1])  # seeded
+    assert not np.allclose(spread[0]["mean_speed_mm_s"], spread[0]["mean_true_speed_mm_s"])
+    assert studies.study_version([studies.study_config(**cfg)]).count(":v2=") == 1
