@@ -279,19 +279,23 @@ class Atlas:
             raise ValueError(f"channel {name!r} is not in the atlas; valid channels are {self.channel_names}")
         return self.channel_names.index(name)
 
-    def draw_swarm(self, n_robots: int, rng: np.random.Generator) -> np.ndarray:
-        """Indices of ``n_robots`` distinct valid robots drawn without replacement.
+    def draw_swarm(self, n_robots: int, rng: np.random.Generator, order: str = "sorted") -> np.ndarray:
+        """Indices of ``n_robots`` distinct valid robots drawn without replacement (``order="drawn"``:
+        in the order drawn, so consecutive blocks of one draw are disjoint random swarms).
 
         A pool of one robot (diversity 0) returns that robot ``n_robots`` times: identical robots.
         """
         n_robots = check_int(n_robots, "n_robots", low=1)
         check_generator(rng)
+        if order not in ("sorted", "drawn"):
+            raise ValueError(f"order={order!r}: valid values are 'sorted', 'drawn'")
         v = self.valid_robots
         if v.size == 1:
             return np.repeat(v, n_robots)
         if n_robots > v.size:
             raise ValueError(f"n_robots={n_robots} exceeds the {v.size} valid robots of pool {self.pool!r}")
-        return np.sort(rng.choice(v, size=n_robots, replace=False))
+        drawn = rng.choice(v, size=n_robots, replace=False)
+        return drawn if order == "drawn" else np.sort(drawn)
 
     def _idx(self, robots):
         if robots is None:

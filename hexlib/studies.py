@@ -73,7 +73,10 @@ _DEFAULTS = dict(
 #: of every study run before they existed stay what they were: ``atlas`` "v2" reads the pool's atlas-v2
 #: (:func:`hexlib.atlas.load_atlas_v2`), ``trial_spread`` replays each node's single-trial spread
 #: (:class:`hexlib.atlas.AtlasObjective`; atlas-v2 only)
-_OPTIONAL = dict(atlas="v1", trial_spread=False)
+#: ``draw_block`` [total, start]: the swarm is the ``n_robots`` robots at positions start.. of one draw
+#: of ``total`` pool robots without replacement (the seed fixes the draw), so swarms of one seed with
+#: disjoint blocks share no robot (the size sweep of amendment 2)
+_OPTIONAL = dict(atlas="v1", trial_spread=False, draw_block=None)
 
 
 def study_config(**kw) -> dict:
@@ -89,6 +92,17 @@ def study_config(**kw) -> dict:
         raise ValueError(f"trial_spread must be True or False, got {kw['trial_spread']!r}")
     if kw.get("trial_spread") and kw.get("atlas") != "v2":
         raise ValueError("trial_spread=True needs atlas='v2' (the atlas-v1 pools store no per-node SE)")
+    if "draw_block" in kw:
+        block = kw["draw_block"]
+        if (not isinstance(block, (list, tuple)) or len(block) != 2
+                or not all(isinstance(v, int) and not isinstance(v, bool) for v in block)):
+            raise ValueError(f"draw_block must be [total, start] (two integers), got {block!r}")
+        total, start = block
+        n = kw.get("n_robots", _DEFAULTS["n_robots"])
+        if not (isinstance(n, int) and 0 <= start and start + n <= total):
+            raise ValueError(f"draw_block={list(block)!r} with n_robots={n!r}: needs 0 <= start and start + n_robots "
+                             f"<= total")
+        kw["draw_block"] = [int(total), int(start)]
     c = dict(_DEFAULTS, **kw)
     check_choice(c["algorithm"], "algorithm", ALGORITHMS)
     check_choice(c["sensing"], "sensing", tuple(SENSING))
@@ -157,7 +171,11 @@ def run_detail(config: dict, rng: np.random.Generator, simulator: bool = False):
         pool = v2_pool_robots(config["pool"]) if config.get("atlas") == "v2" else pool_robots(config["pool"])
 
     def make_swarm(swarm_rng):
-        robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
+        if config.get("draw_block") is not None:
+            total, start = config["draw_block"]
+            robots = np.sort(atlas.draw_swarm(total, swarm_rng, order="drawn")[start:start + config["n_robots"]])
+        else:
+            robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
         if simulator:
             return robots, RobotSwarmObjective([pool[i] for i in robots], feature=PAPER_SENSOR if cpso else None)
         feature = SENSING[config["sensing"]][0] if cpso else None

@@ -136,3 +136,18 @@ def test_studies_read_atlas_v2_with_trial_spread(monkeypatch):
     assert spread[0].equals(spread[1])  # seeded
     assert not np.allclose(spread[0]["mean_speed_mm_s"], spread[0]["mean_true_speed_mm_s"])
     assert studies.study_version([studies.study_config(**cfg)]).count(":v2=") == 1
+
+
+def test_draw_block_swarms_of_one_seed_are_disjoint(monkeypatch):
+    from hexlib import studies
+
+    syn = _syn_v2(4)
+    monkeypatch.setattr(A, "load_atlas_v2", lambda pool, directory=None, partial=False: syn)
+    swarms = [studies.run_detail(dict(algorithm="pso", n_robots=n, n_iter=2, atlas="v2", draw_block=[6, a]),
+                                 np.random.default_rng(11))[2] for n, a in ((2, 0), (4, 2))]
+    assert not set(swarms[0]) & set(swarms[1]) and len(set(swarms[0]) | set(swarms[1])) == 6
+    with pytest.raises(ValueError, match="start \\+ n_robots"):
+        studies.study_config(n_robots=5, draw_block=[6, 2])
+    with pytest.raises(ValueError, match="two integers"):
+        studies.study_config(draw_block=[6.0, 0])
+    assert studies.study_config(draw_block=None) == studies.study_config()

@@ -1,0 +1,101 @@
+"""Amendment 2's parts (hexlib.powered): the registered seeds, the chunk files and the family of 14."""
+
+import dataclasses
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import hexlib.atlas as A
+from hexlib import powered as P
+from hexlib.claims import StaleClaimsError, load_claims
+
+
+def test_parts_follow_the_registration():
+    a2 = load_claims()["amendment_2"]
+    assert len(P.PARTS["central_200"].seeds) == a2["n_paired_swarms"]["n200"] == 710
+    assert len(P.PARTS["central_50"].seeds) == a2["n_paired_swarms"]["n50"] == 520
+    for part, text in (("central_200", "2000-2709"), ("central_50", "3000-3519")):
+        s = P.PARTS[part].seeds
+        assert text in a2["seeds"] and f"{s[0]}-{s[-1]}" == text
+    interp = a2["interpretation"]["instrument_all"]
+    for part, text in (("sa_pso", "100-119"), ("size", "400-419")):
+        s = P.PARTS[part].seeds
+        assert re.search(text, interp) and f"{s[0]}-{s[-1]}" == text
+    assert "seeds 200-219" in load_claims()["amendment_2"]["claims"]["individual_below_coordinated"]["data"]
+    for name, p in P.PARTS.items():
+        for c in P.part_configs(name):
+            assert c["atlas"] == "v2" and c["trial_spread"] is p.trial_spread and c["pool"] == "d1.0"
+    # the size sweep: the five swarms of a seed are consecutive disjoint blocks of one draw of 380
+    blocks = sorted({(c["n_robots"], tuple(c["draw_block"])) for c in P.part_configs("size")})
+    assert [b for _, (_, b) in blocks] == [0, 10, 30, 80, 180] and {t for _, (t, _) in blocks} == {380}
+    assert len(P.FAMILY_TESTS) == 14
+
+
+@pytest.fixture
+def syn_v2(monkeypatch):
+    rng = np.random.default_rng(0)
+    a = A.synthetic_atlas(120, rng)
+    syn = A.Atlas(**{**a.__dict__, "speed_se_mm_s": rng.uniform(0, 0.3, a.speed_mm_s.shape),
+                     "meta": dict(a.meta, members=2)})
+    monkeypatch.setattr(A, "load_atlas_v2", lambda pool, directory=None, partial=False: syn)
+    monkeypatch.setitem(P.PARTS, "central_50", dataclasses.replace(P.PARTS["central_50"], seeds=range(3000, 3003),
+                                                                  chunk=2))
+    return syn
+
+
+def test_run_and_load_part(tmp_path, syn_v2):
+    with pytest.raises(FileNotFoundError, match="python -m hexlib.powered run --part central_50"):
+        P.load_part("central_50", tmp_path)
+    written = P.run_part("central_50", directory=tmp_path, cache_dir=tmp_path / "cache", progress=False, max_chunks=1)
+    assert [p.name for p in written] == ["central_50.3000-3001.csv.gz"]
+    assert P.part_status("central_50", tmp_path) == {"central_50.3000-3001": "ok", "central_50.3002-3002": "missing"}
+    first = written[0].read_bytes()
+    P.run_part("central_50", directory=tmp_path, cache_dir=tmp_path / "cache2", progress=False)
+    assert (tmp_path / "central_50.3000-3001.csv.gz").read_bytes() == first  # untouched, and deterministic bytes
+    t = P.load_part("central_50", tmp_path)
+    assert sorted(t["seed"].unique()) == [3000, 3001, 3002] and t["label"].nunique() == 4
+    c = P.central_table(t, 50)
+    assert len(c) == 3 and np.all(np.isfinite(c.drop(columns="seed").to_numpy()))
+    assert not np.allclose(c["pso_mm_s"], c["pso_true_mm_s"])  # the spread is replayed
+    syn_v2.speed_mm_s[0, 0, 0] += 1.0  # other atlas content: every chunk is stale
+    A._CACHE.clear()
+    assert set(P.part_status("central_50", tmp_path).values()) == {"stale"}
+    with pytest.raises(StaleClaimsError, match="stale"):
+        P.load_part("central_50", tmp_path)
+
+
+def _fake_central(n, gain, seeds, rng):
+    rows = []
+    it = np.arange(50)
+    for s in seeds:
+        base = 3.0 + rng.normal(0, 0.3)
+        for arm, shift in (("pso", 0.0), ("cpso", gain), ("cpso[random]", gain - 0.2), ("cpso[one group]", gain - 0.1)):
+            curve = (base + shift + rng.normal(0, 0.05)) * (1 - np.exp(-it / (5 + rng.uniform(0, 3))))
+            for k in it:
+                rows.append(dict(label=f"{arm}@{n}", seed=s, iteration=k, mean_speed_mm_s=curve[k],
+                                 mean_true_speed_mm_s=curve[k] - 0.01))
+    return pd.DataFrame(rows)
+
+
+def test_family_verdicts_by_the_registered_rules(monkeypatch):
+    monkeypatch.setattr(P, "N_PERMUTATIONS", 200)
+    monkeypatch.setattr(P, "N_BOOTSTRAP", 200)
+    rng = np.random.default_rng(3)
+    parts = {"central_200": _fake_central(200, 1.0, range(30), rng),
+             "central_50": _fake_central(50, -0.5, range(30), rng),
+             "fresh": pd.DataFrame({"speed_mm_s": np.arange(50.0), "variability_m": -np.arange(50.0) + rng.normal(0, 1, 50),
+                                    "feature_m": rng.normal(0, 1, 50)})}
+    tab, verdicts = P.family(parts, rng=np.random.default_rng(1))
+    assert len(tab) == 14 and tab["p_holm"].notna().all()
+    assert (tab.loc[~tab["judged"], "p_raw"] == 1.0).all()
+    v = verdicts.set_index(["claim", "size"])["verdict"]
+    assert v[("cpso_gain_fig10", 200)] == "reproduced"
+    assert v[("cpso_gain_fig10", 50)] == "contradicted"
+    assert v[("variability_falls_with_speed", 400)] == "reproduced"
+    assert v[("feature_tracks_speed", 400)] == "not shown"
+    assert v[("pso_vs_sa", 50)] == "not judged" and v[("diversity_hurts_pso", 50)] == "not judged"
+    # Holm once over the 14: the adjusted p of the strongest test is at most 14 x its raw p
+    k = tab["p_raw"].idxmin()
+    assert tab.loc[k, "p_holm"] == pytest.approx(min(1.0, 14 * tab.loc[k, "p_raw"]))
