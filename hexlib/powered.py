@@ -36,7 +36,7 @@ from .claimspec import arm_label
 from .statistics import paired_difference, t_interval
 
 __all__ = ["A2_DIR", "PARTS", "Part", "part_configs", "run_part", "load_part", "load_parts", "part_status",
-           "fresh_trials", "family", "central_table", "FAMILY_TESTS"]
+           "fresh_trials", "family", "central_table", "instrument_check", "FAMILY_TESTS"]
 
 A2_DIR = CLAIMS_DIR / "a2"
 POOL = "d1.0"
@@ -75,6 +75,11 @@ def _parts() -> dict[str, Part]:
     for p in list(out.values()):
         out[p.name + "_nospread"] = Part(p.name + "_nospread", p.kind, p.seeds, p.n_robots, False, p.chunk,
                                          f"{p.what}: sensitivity without the replayed spread")
+    # the instrument check ([amendment_2.simulated]): the simulator in the loop on fresh robots of the model
+    out["simulated_200"] = Part("simulated_200", "simulated", range(4000, 4020), 200, False, chunk=2,
+                                what="instrument check: PSO and CPSO, simulator in the loop, 200 fresh robots")
+    out["simulated_50"] = Part("simulated_50", "simulated", range(4100, 4120), 50, False, chunk=10,
+                               what="instrument check: PSO and CPSO, simulator in the loop, 50 fresh robots")
     out["fresh"] = Part("fresh", "fresh", range(FRESH["seed"], FRESH["seed"] + 1), FRESH["n_robots"],
                         what="variability_falls_with_speed and feature_tracks_speed (400 fresh robots, one trial each)")
     return out
@@ -124,10 +129,11 @@ def _digest(p: Part, seeds: range) -> str:
     from .sensing import feature_stamp
     from .studies import study_config, study_version
 
-    if p.kind == "fresh":
-        from .claims import simulator_digest
+    if p.kind in ("fresh", "simulated"):
+        from .claims import simulator_configs, simulator_digest
 
-        basis = [simulator_digest([FRESH], list(seeds)), feature_stamp()]
+        configs = [FRESH] if p.kind == "fresh" else simulator_configs(p.n_robots, 50)
+        basis = [simulator_digest(configs, list(seeds)), feature_stamp()]
     else:
         configs = [study_config(**c) for c in part_configs(p.name)]
         basis = [configs, list(seeds), study_version(configs)]
@@ -190,6 +196,11 @@ def run_part(name: str, *, directory=None, cache_dir=None, n_jobs: int = 1, prog
         t0 = time.perf_counter()
         if p.kind == "fresh":
             table = fresh_trials(p.n_robots, seeds[0])
+        elif p.kind == "simulated":
+            from .claims import run_simulator, simulator_configs
+
+            cache = Path(cache_dir or CLAIMS_DIR / "cache" / "a2") / p.name
+            table = run_simulator(list(seeds), simulator_configs(p.n_robots, 50), cache_dir=cache, progress=progress)
         else:
             cache = Path(cache_dir or CLAIMS_DIR / "cache" / "a2") / p.name
             table = run_study(part_configs(name), list(seeds), n_jobs=n_jobs, cache_dir=cache, progress=progress)
@@ -265,6 +276,29 @@ def central_table(table: pd.DataFrame, n: int) -> pd.DataFrame:
         cur = _curve(table, lab, METRIC)
         out[f"{arm}_settling"] = pd.Series({s: settling_iteration(cur[s].to_numpy(), LAST) for s in cur.columns})
     return pd.DataFrame(out).rename_axis("seed").reset_index()
+
+
+def instrument_check(parts: dict) -> pd.DataFrame:
+    """[amendment_2.simulated] rule: per swarm size, the simulator's mean paired difference CPSO - PSO
+    (iteration 49) against the tabulated one of the registered swarms; they agree when the 95 % Welch CI
+    of the difference of the two means contains 0. Sizes whose parts are missing are left out."""
+    rows = []
+    for n in (200, 50):
+        sim_name, tab_name = f"simulated_{n}", f"central_{n}"
+        if sim_name not in parts or tab_name not in parts:
+            continue
+        sim = parts[sim_name]
+        d_sim = (_per_seed(sim, arm_label("cpso", n, " simulator"), LAST)
+                 - _per_seed(sim, arm_label("pso", n, " simulator"), LAST)).dropna()
+        c = central_table(parts[tab_name], n)
+        d_tab = c["cpso_mm_s"] - c["pso_mm_s"]
+        w = stats.ttest_ind(d_sim, d_tab, equal_var=False)
+        ci = w.confidence_interval(0.95)
+        rows.append(dict(n_robots=n, simulated_mm_s=float(d_sim.mean()), simulated_swarms=len(d_sim),
+                         tabulated_mm_s=float(d_tab.mean()), tabulated_swarms=len(d_tab),
+                         difference_mm_s=float(d_sim.mean() - d_tab.mean()), ci_lo=float(ci.low), ci_hi=float(ci.high),
+                         agree=bool(ci.low <= 0 <= ci.high)))
+    return pd.DataFrame(rows)
 
 
 def _spearman_perm(x, y, alternative, rng):

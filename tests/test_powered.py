@@ -99,3 +99,19 @@ def test_family_verdicts_by_the_registered_rules(monkeypatch):
     # Holm once over the 14: the adjusted p of the strongest test is at most 14 x its raw p
     k = tab["p_raw"].idxmin()
     assert tab.loc[k, "p_holm"] == pytest.approx(min(1.0, 14 * tab.loc[k, "p_raw"]))
+
+
+def test_instrument_check_welch_rule():
+    rng = np.random.default_rng(5)
+    tab = _fake_central(50, 0.3, range(40), rng)
+    sim_rows = []
+    for s in range(8):
+        for arm, v in (("pso", 3.0), ("cpso", 3.3 + rng.normal(0, 0.05))):
+            sim_rows.append(dict(label=f"{arm}@50 simulator", seed=s, iteration=49, mean_speed_mm_s=v))
+    out = P.instrument_check({"central_50": tab, "simulated_50": pd.DataFrame(sim_rows)})
+    assert list(out["n_robots"]) == [50] and bool(out["agree"].iloc[0])
+    assert out["ci_lo"].iloc[0] < out["difference_mm_s"].iloc[0] < out["ci_hi"].iloc[0]
+    far = pd.DataFrame(sim_rows).assign(mean_speed_mm_s=lambda t: t["mean_speed_mm_s"]
+                                        + np.where(t["label"].str.startswith("cpso"), 2.0, 0.0))
+    assert not P.instrument_check({"central_50": tab, "simulated_50": far})["agree"].iloc[0]
+    assert P.instrument_check({"central_50": tab}).empty
