@@ -347,10 +347,7 @@ def heldout_verdicts(confirm: pd.DataFrame, heldout: pd.DataFrame, protocol: dic
     k50 = iterations_to_steady_state(curve, 0.05)
     add("pso_settling_50", k50, f"iteration {k50} ({c50['seed'].nunique()} swarms of 50)", 3 <= k50 <= 9)
     f10 = it[it["algorithm"].isin(["pso", "cpso"])]
-    ks = {a: iterations_to_steady_state(f10[f10["algorithm"] == a].groupby("iteration")["mean_speed_mm_s"].mean()
-                                        .to_numpy(), 0.05) for a in ("pso", "cpso")}
-    add("fig10_flat_by_10", max(ks.values()), f"PSO {ks['pso']}, CPSO {ks['cpso']} ({f10['seed'].nunique()} swarms of 200)",
-        max(ks.values()) <= 15)
+    add("fig10_flat_by_10", *_flat_by_10(f10))
     c200 = confirm[(confirm["n_robots"] == 200) & (confirm["iteration"] == 0)]
     fs, ff = float(c200["frac_slow"].mean()), float(c200["frac_fast"].mean())
     add("speed_classes", min(fs, ff), f"< 2 mm/s: {fs:.2f}, > 5 mm/s: {ff:.2f} of initial trials", fs >= 0.05 and ff >= 0.05)
@@ -369,12 +366,54 @@ def heldout_verdicts(confirm: pd.DataFrame, heldout: pd.DataFrame, protocol: dic
     m, lo, hi = t_interval(rel)
     add("population_slight_gain", m, f"{100 * m:+.0f} % [{100 * lo:+.0f}, {100 * hi:+.0f}] ({rel.size} swarms)",
         0 < m <= 0.5, (lo, hi))
+    add("cpso_minus_pso_sign", *_cpso_minus_pso(f10))
+    return pd.DataFrame(rows)
+
+
+def _flat_by_10(f10):
+    """fig10_flat_by_10 on the held-out Fig. 10 rows: (value, text, passes)."""
+    from .statistics import iterations_to_steady_state
+
+    ks = {a: iterations_to_steady_state(f10[f10["algorithm"] == a].groupby("iteration")["mean_speed_mm_s"].mean()
+                                        .to_numpy(), 0.05) for a in ("pso", "cpso")}
+    return (max(ks.values()), f"PSO {ks['pso']}, CPSO {ks['cpso']} ({f10['seed'].nunique()} swarms of 200)",
+            max(ks.values()) <= 15)
+
+
+def _cpso_minus_pso(f10):
+    """cpso_minus_pso_sign on the held-out Fig. 10 rows: (value, text, passes, (ci_lo, ci_hi))."""
     last = f10["iteration"].max()
     e = f10[f10["iteration"] == last].pivot(index="seed", columns="algorithm", values="mean_speed_mm_s")
     dif = e["cpso"] - e["pso"]
     m, lo, hi = t_interval(dif)
-    add("cpso_minus_pso_sign", m, f"{m:+.3f} [{lo:+.3f}, {hi:+.3f}] mm/s ({dif.size} paired swarms of 200)",
-        m > 0 and lo > 0, (lo, hi))
+    return m, f"{m:+.3f} [{lo:+.3f}, {hi:+.3f}] mm/s ({dif.size} paired swarms of 200)", m > 0 and lo > 0, (lo, hi)
+
+
+def run_heldout_rerun(protocol: dict, point: dict, *, cache_dir=None, progress="auto") -> pd.DataFrame:
+    """[amendment_2.simulated] heldout_rerun of data/claims.toml: the held-out Fig. 10 swarms (PSO and
+    CPSO, 200 robots, simulator in the loop) run again with today's code (CPSO's clustering with the
+    packing fix), on the held-out seeds."""
+    from .sweep import run_sweep
+
+    (configs, seeds), = [(c, s) for c, s in heldout_plan(protocol, point) if c[0]["algorithm"] == "pso"]
+    return run_sweep(heldout_cell, configs, seeds, cache_dir=cache_dir, n_jobs=1, progress=progress,
+                     version=CALIBRATION_VERSION, cell_id="hexlib.calibration:heldout_cell")
+
+
+def heldout_rerun_verdicts(original: pd.DataFrame, rerun_runs: pd.DataFrame, protocol: dict) -> pd.DataFrame:
+    """The two checks of the held-out Fig. 10 swarms (fig10_flat_by_10, cpso_minus_pso_sign) on the re-run,
+    beside the original rows of ``heldout.csv``; ``changed``: the verdict differs."""
+    it = rerun_runs[rerun_runs["kind"] == "iteration"]
+    f10 = it[it["algorithm"].isin(["pso", "cpso"])]
+    rows = []
+    for name, res in (("fig10_flat_by_10", _flat_by_10(f10)), ("cpso_minus_pso_sign", _cpso_minus_pso(f10))):
+        value, text, ok = res[:3]
+        lo, hi = res[3] if len(res) > 3 else (np.nan, np.nan)
+        old = original.set_index("check").loc[name]
+        verdict = "reproduced" if ok else "not reproduced"
+        rows.append({"check": name, "rule": protocol["held_out"][name]["rule"], "original_value": old["value"],
+                     "original": old["ours"], "original_verdict": old["verdict"], "rerun_value": value, "ci_lo": lo,
+                     "ci_hi": hi, "rerun": text, "rerun_verdict": verdict, "changed": verdict != old["verdict"]})
     return pd.DataFrame(rows)
 
 
@@ -522,7 +561,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hexlib.calibration", description=main.__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run")
-    r.add_argument("stage", choices=["screen", "refine", "confirm", "heldout"])
+    r.add_argument("stage", choices=["screen", "refine", "confirm", "heldout", "rerun-heldout"])
     r.add_argument("--amendment", type=int, default=None, help="run the procedure of amendment N")
     args = ap.parse_args(argv)
     proto = load_protocol(amendment=args.amendment)
@@ -551,6 +590,17 @@ def main(argv=None) -> int:
              "amendment": args.amendment}, indent=1) + "\n")
     else:
         point = json.loads((out / "chosen_point.json").read_text())
+        if args.stage == "rerun-heldout":
+            from .reproducibility import write_fingerprint
+
+            tab = run_heldout_rerun(proto, point, cache_dir=cache)
+            tab.to_csv(out / "heldout_rerun_runs.csv", index=False)
+            heldout_rerun_verdicts(pd.read_csv(out / "heldout.csv"), tab, proto).to_csv(out / "heldout_rerun.csv",
+                                                                                        index=False)
+            # the original tables keep their own stamp; the re-run records its environment beside them
+            write_fingerprint(out / "heldout_rerun_environment.json")
+            print(f"stage rerun-heldout: {out / 'heldout_rerun.csv'}")
+            return 0
         if args.stage == "confirm":
             tab = run_confirm(proto, point, cache_dir=cache)
             tab.to_csv(out / "confirm_runs.csv", index=False)

@@ -139,3 +139,23 @@ def test_variants_agree_with_the_parameter_files_and_the_calibration():
     assert base.drive.voltage_v == 115.0 and spec1["per_leg"]["root_height_offset_m"]["sigma"] == 0.0
     with pytest.raises(ValueError, match="valid variants"):
         params.model_variant("nope")
+
+
+def test_heldout_rerun_verdicts_beside_the_original():
+    """The re-run's two Fig. 10 checks, computed on the original held-out runs, are the original rows
+    (the refactored checks are the ones heldout.csv was made with); a changed run flags a change."""
+    import pandas as pd
+
+    from hexlib import calibration as C
+
+    d = C.tables_dir(1)
+    proto = C.load_protocol(amendment=1)
+    original, runs = pd.read_csv(d / "heldout.csv"), pd.read_csv(d / "heldout_runs.csv")
+    same = C.heldout_rerun_verdicts(original, runs, proto)
+    assert list(same["check"]) == ["fig10_flat_by_10", "cpso_minus_pso_sign"] and not same["changed"].any()
+    np.testing.assert_allclose(same["rerun_value"], same["original_value"], rtol=1e-12)
+    boosted = runs.copy()
+    sel = (boosted["kind"] == "iteration") & (boosted["algorithm"] == "cpso")
+    boosted.loc[sel, "mean_speed_mm_s"] += 5.0
+    row = C.heldout_rerun_verdicts(original, boosted, proto).set_index("check").loc["cpso_minus_pso_sign"]
+    assert row["rerun_verdict"] == "reproduced" and row["changed"]
