@@ -1,0 +1,92 @@
+"""Notebook 15 (amendment 2 of ``data/claims.toml``): the registration, the state of its parts, the
+held-out re-run, the instrument check and the central figure. The statistics live in
+:mod:`hexlib.powered`; this module only reads and draws."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+
+from .. import powered as P
+
+__all__ = ["registration_lines", "parts_table", "heldout_rerun_table", "central_figure", "verdict_lines"]
+
+
+def registration_lines(claims: dict) -> list[str]:
+    """What amendment 2 fixed before its runs, read from the claims file (one line per decision)."""
+    a2 = claims["amendment_2"]
+    n = a2["n_paired_swarms"]
+    sd = a2["pilot_sd_mm_s"]
+    return [
+        f"registered {a2['date']} ({a2['status']}): {a2['claim']}",
+        f"smallest effect of interest +{a2['smallest_effect_mm_s']:g} mm/s; equivalence margin "
+        f"+-{a2['equivalence_margin_mm_s']:g} mm/s",
+        f"paired swarms: {n['n200']} of 200 robots, {n['n50']} of 50 (pilot SD {sd['n200']:g} and {sd['n50']:g} mm/s, "
+        f"80 % power at the worst Holm step of 14)",
+        "instrument: tabulated robots of the 1600-robot atlas-v2 pool d1.0 with each node's single-trial spread replayed",
+        "verdict order: reproduced > contradicted > equivalent > inconclusive; Holm once over the family of 14",
+    ]
+
+
+def parts_table(directory=None) -> pd.DataFrame:
+    """One row per part: what it judges, its seeds, and how many of its chunk files are current."""
+    rows = []
+    for name, p in P.PARTS.items():
+        st = P.part_status(name, directory)
+        rows.append({"part": name, "judges": p.what, "seeds": f"{p.seeds[0]}-{p.seeds[-1]}", "n_robots": p.n_robots,
+                     "trial_spread": p.trial_spread if p.kind not in ("fresh", "simulated") else "simulator",
+                     "chunks": len(st), "ok": sum(v == "ok" for v in st.values()),
+                     "stale": sum(v == "stale" for v in st.values())})
+    return pd.DataFrame(rows)
+
+
+def heldout_rerun_table(calibration_dir) -> pd.DataFrame | None:
+    """``heldout_rerun.csv`` of the calibration amendment (None, with a message, before it is run)."""
+    from pathlib import Path
+
+    path = Path(calibration_dir) / "heldout_rerun.csv"
+    if not path.exists():
+        print(f"{path.name} does not exist yet: run `python -m hexlib.calibration run rerun-heldout --amendment 1` "
+              "(~20 min on 2 cores)")
+        return None
+    env = Path(calibration_dir) / "heldout_rerun_environment.json"
+    if env.exists():
+        from ..reproducibility import describe
+
+        print(f"re-run in: {describe(json.loads(env.read_text()))}")
+    return pd.read_csv(path)
+
+
+def verdict_lines(verdicts: pd.DataFrame) -> list[str]:
+    """One line per claim: its verdict word, or what it waits for."""
+    return [f"{r.claim} ({r.size}): {r.verdict} - {r.ours}" for r in verdicts.itertuples()]
+
+
+def central_figure(parts: dict, margin_mm_s: float, effect_mm_s: float):
+    """Per-swarm CPSO - PSO at iteration 49 for each central part present, with the mean and its 95 %
+    CI beside 0, the paper's effect and the equivalence margin; None when no central part exists."""
+    import matplotlib.pyplot as plt
+
+    from ..statistics import t_interval
+
+    sizes = [n for n in (200, 50) if f"central_{n}" in parts]
+    if not sizes:
+        print("no central part yet: run `python -m hexlib.powered run --part central_200 --part central_50`")
+        return None
+    fig, axes = plt.subplots(1, len(sizes), figsize=(5.5 * len(sizes), 3.6), squeeze=False)
+    for ax, n in zip(axes[0], sizes):
+        c = P.central_table(parts[f"central_{n}"], n)
+        d = (c["cpso_mm_s"] - c["pso_mm_s"]).to_numpy()
+        m, lo, hi = t_interval(d)
+        ax.hist(d, bins=40, color="0.75")
+        ax.axvspan(-margin_mm_s, margin_mm_s, color="tab:green", alpha=0.12, label=f"+-{margin_mm_s:g} mm/s margin")
+        ax.axvline(0, color="k", lw=0.8)
+        ax.axvline(effect_mm_s, color="tab:orange", ls=":", label=f"paper +{effect_mm_s:g} mm/s")
+        ax.axvline(m, color="tab:blue", label=f"mean {m:+.3f} [{lo:+.3f}, {hi:+.3f}]")
+        ax.axvspan(lo, hi, color="tab:blue", alpha=0.3)
+        ax.set(title=f"{n} robots: {d.size} paired swarms", xlabel="CPSO - PSO at iteration 49 (mm/s)",
+               ylabel="swarms")
+        ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    return fig
