@@ -40,7 +40,7 @@ __all__ = ["CLAIMS_FILE", "SEEDS", "SIZES", "W_GROUPS", "DIVERSITY_POOLS", "BLOC
            "GROUPING_READINGS", "load_claims", "specs", "block_configs", "comparison_pairs", "reading_group_sizes",
            "run_block", "fresh_simulator_cell", "simulator_digest", "load_simulator_table", "sa_acceptance",
            "group_sizes", "settling_iteration", "holm", "best_group_weight", "judge", "StaleClaimsError",
-           "size_summary", "sa_pso_ratios", "amendment2_verdict"]
+           "size_summary", "sa_pso_ratios", "amendment2_verdict", "arm_config", "seed_curves"]
 
 CLAIMS_FILE = DATA_DIR / "claims.toml"
 CLAIMS_DIR = DATA_DIR / "claims"
@@ -77,7 +77,8 @@ CONTROL_ARMS = ("cpso[random]", "cpso[one group]", "cpso[speed]", "cpso[hidden]"
 READING_ARMS = ("cpso[split, no packing]", "cpso[join]", "cpso[zscore]", "cpso[rank]", "cpso[scalar rand]")
 
 
-def _config(arm: str, n: int, label: str, **kw) -> dict:
+def arm_config(arm: str, n: int, label: str, **kw) -> dict:
+    """The study configuration of ``arm`` (:data:`hexlib.claimspec.ARMS`) with ``n`` robots and ``label``."""
     a = ARMS[arm]
     return dict(algorithm=a.algorithm, n_robots=n, label=label, **a.config, **kw)
 
@@ -99,31 +100,31 @@ def block_configs(block: str, *, pool: str = "d1.0", sizes=FIG10_SIZES, w_group:
     out = []
     if block == "fig10":
         for n in sizes:
-            out += [_config("pso", n, arm_label("pso", n, tag)), _config("cpso", n, arm_label("cpso", n, tag), w_group=w_group)]
+            out += [arm_config("pso", n, arm_label("pso", n, tag)), arm_config("cpso", n, arm_label("cpso", n, tag), w_group=w_group)]
     elif block == "controls":
         for n in sizes:
-            out += [_config(a, n, arm_label(a, n, tag), w_group=w_group) for a in CONTROL_ARMS]
+            out += [arm_config(a, n, arm_label(a, n, tag), w_group=w_group) for a in CONTROL_ARMS]
             if w_group != 0.8:  # at Table I the paper-feature CPSO is the fig10 row
-                out.append(_config("cpso", n, arm_label("cpso", n, tag), w_group=w_group))
+                out.append(arm_config("cpso", n, arm_label("cpso", n, tag), w_group=w_group))
     elif block == "readings":
         for n in sizes:
-            out += [_config(a, n, arm_label(a, n, tag)) for a in READING_ARMS]
+            out += [arm_config(a, n, arm_label(a, n, tag)) for a in READING_ARMS]
     elif block == "sa_pso":
-        out = [_config("pso", m, arm_label("pso", tag=tag), n_iter=20),
-               _config("pso[scalar rand]", m, arm_label("pso[scalar rand]", tag=tag), n_iter=20),
-               _config("sa", m, arm_label("sa", tag=tag), n_iter=100),
-               _config("sa[uniform]", m, arm_label("sa[uniform]", tag=tag), n_iter=100)]
+        out = [arm_config("pso", m, arm_label("pso", tag=tag), n_iter=20),
+               arm_config("pso[scalar rand]", m, arm_label("pso[scalar rand]", tag=tag), n_iter=20),
+               arm_config("sa", m, arm_label("sa", tag=tag), n_iter=100),
+               arm_config("sa[uniform]", m, arm_label("sa[uniform]", tag=tag), n_iter=100)]
     elif block == "indiv":
-        out = [_config(a, m, arm_label(a, tag=tag), n_iter=20) for a in ("individual", "population")]
+        out = [arm_config(a, m, arm_label(a, tag=tag), n_iter=20) for a in ("individual", "population")]
     elif block == "w_group":
-        out = [_config("cpso", m, arm_label("cpso", f"w={w:g}", tag), w_group=w) for w in W_GROUPS]
+        out = [arm_config("cpso", m, arm_label("cpso", f"w={w:g}", tag), w_group=w) for w in W_GROUPS]
     elif block == "size":
         for n in sizes:
-            out += [_config("pso", n, arm_label("pso", n, tag)), _config("cpso", n, arm_label("cpso", n, tag))]
+            out += [arm_config("pso", n, arm_label("pso", n, tag)), arm_config("cpso", n, arm_label("cpso", n, tag))]
     elif block == "baselines":
-        out = [_config(a, m, arm_label(a, tag=tag)) for a in ("random", "sa", "bayes", "pso", "cpso")]
+        out = [arm_config(a, m, arm_label(a, tag=tag)) for a in ("random", "sa", "bayes", "pso", "cpso")]
     elif block == "diversity":
-        out = [_config("pso", m, arm_label("pso", f"d{d:g}", tag), pool=p) for d, p in DIVERSITY_POOLS.items()]
+        out = [arm_config("pso", m, arm_label("pso", f"d{d:g}", tag), pool=p) for d, p in DIVERSITY_POOLS.items()]
     else:
         raise ValueError(f"block={block!r}: valid blocks are {', '.join(BLOCKS)}")
     for c in out:
@@ -212,7 +213,7 @@ GROUPING_READINGS = {"tree split + packing (default)": "cpso", "tree split, no p
 
 def reading_group_sizes(seeds, *, pool: str = "d1.0", n_robots: int = 200) -> pd.DataFrame:
     """:func:`group_sizes` of every clustering reading of :data:`GROUPING_READINGS` (label: its name)."""
-    return pd.concat([group_sizes(_config(arm, n_robots, name, pool=pool), seeds) for name, arm in GROUPING_READINGS.items()],
+    return pd.concat([group_sizes(arm_config(arm, n_robots, name, pool=pool), seeds) for name, arm in GROUPING_READINGS.items()],
                      ignore_index=True)
 
 
@@ -363,7 +364,8 @@ def _paired(table, a, b, iteration, metric="mean_speed_mm_s"):
                 mean_b=float(xb.mean()))
 
 
-def _curve(table, label, metric="mean_speed_mm_s"):
+def seed_curves(table, label, metric="mean_speed_mm_s"):
+    """``metric`` of the rows labelled ``label`` as a table iteration x seed."""
     return table[table["label"] == label].pivot(index="iteration", columns="seed", values=metric).sort_index()
 
 
@@ -397,7 +399,7 @@ def size_summary(table: pd.DataFrame, algorithms=("pso", "cpso")) -> pd.DataFram
     rows = []
     for alg in algorithms:
         for n in table.loc[table["algorithm"] == alg, "n_robots"].unique():
-            cur = _curve(table, arm_label(alg, int(n)))
+            cur = seed_curves(table, arm_label(alg, int(n)))
             settle = np.array([settling_iteration(cur[s].to_numpy()) for s in cur.columns], float)
             final = cur.iloc[-1].to_numpy()
             sm, slo, shi = _t(settle)
@@ -509,7 +511,7 @@ def _judge_flat_by_10(spec, tables, add, sizes, rng):
     flat = {}
     for n in sizes:
         for arm in spec.arms:
-            cur = _curve(fig, arm_label(arm, n)).to_numpy().T
+            cur = seed_curves(fig, arm_label(arm, n)).to_numpy().T
             s = settling_iteration(cur.mean(axis=0), last)
             b = _bootstrap(cur.shape[0], lambda i, cur=cur: settling_iteration(cur[i].mean(axis=0), last), rng)
             flat[(n, arm)] = (s, b)
@@ -551,7 +553,7 @@ def _judge_sa_acceptance(spec, tables, add, sizes, rng):
 
 def _judge_pso_settling(spec, tables, add, sizes, rng):
     (arm,) = spec.labels()
-    pso_curves = _curve(tables["sa_pso"], arm).to_numpy().T  # seeds x iterations
+    pso_curves = seed_curves(tables["sa_pso"], arm).to_numpy().T  # seeds x iterations
     st = settling_iteration(pso_curves.mean(axis=0), 19)
     lo, hi = _bootstrap(pso_curves.shape[0], lambda i: settling_iteration(pso_curves[i].mean(axis=0), 19), rng)
     add(50, f"iteration {st} [{lo:.0f}, {hi:.0f}]", st, lo, hi, np.nan, "sa_pso")
@@ -563,7 +565,7 @@ def _judge_size(spec, tables, add, sizes, rng):
     present = sorted(int(n) for n in size.loc[size["algorithm"] == ARMS[arm].algorithm, "n_robots"].unique())
     srows = []
     for n in present:
-        cur = _curve(size, arm_label(arm, n))
+        cur = seed_curves(size, arm_label(arm, n))
         for seed in cur.columns:
             srows.append((n, seed, settling_iteration(cur[seed].to_numpy()), cur[seed].iloc[-1]))
     sdf = pd.DataFrame(srows, columns=["n", "seed", "settling", "final"])

@@ -31,7 +31,7 @@ import pandas as pd
 from scipy import stats
 
 from ._validation import check_generator, check_int
-from .claims import CLAIMS_DIR, SIZES, StaleClaimsError, _config, _curve, holm, load_claims, settling_iteration, specs
+from .claims import CLAIMS_DIR, SIZES, StaleClaimsError, arm_config, holm, load_claims, seed_curves, settling_iteration, specs
 from .claimspec import arm_label
 from .statistics import paired_difference, t_interval
 
@@ -99,16 +99,16 @@ def part_configs(name: str) -> list[dict]:
     p = _part(name)
     v2 = dict(pool=POOL, atlas="v2", trial_spread=p.trial_spread)
     if p.kind == "central":
-        return [_config(a, p.n_robots, arm_label(a, p.n_robots), n_iter=50, w_group=0.8, **v2) for a in CENTRAL_ARMS]
+        return [arm_config(a, p.n_robots, arm_label(a, p.n_robots), n_iter=50, w_group=0.8, **v2) for a in CENTRAL_ARMS]
     if p.kind == "sa_pso":
-        return [_config("pso", p.n_robots, arm_label("pso"), n_iter=20, **v2),
-                _config("sa", p.n_robots, arm_label("sa"), n_iter=100, **v2)]
+        return [arm_config("pso", p.n_robots, arm_label("pso"), n_iter=20, **v2),
+                arm_config("sa", p.n_robots, arm_label("sa"), n_iter=100, **v2)]
     if p.kind == "indiv":
-        return [_config(a, p.n_robots, arm_label(a), n_iter=20, **v2) for a in ("pso", "individual", "population")]
+        return [arm_config(a, p.n_robots, arm_label(a), n_iter=20, **v2) for a in ("pso", "individual", "population")]
     if p.kind == "size":
         out, start = [], 0
         for n in SIZES:
-            out += [_config(a, n, arm_label(a, n), n_iter=50, draw_block=[SIZE_DRAW, start], **v2) for a in ("pso", "cpso")]
+            out += [arm_config(a, n, arm_label(a, n), n_iter=50, draw_block=[SIZE_DRAW, start], **v2) for a in ("pso", "cpso")]
             start += n
         return out
     return []
@@ -273,7 +273,7 @@ def central_table(table: pd.DataFrame, n: int) -> pd.DataFrame:
         lab = arm_label(arm, n)
         out[f"{arm}_mm_s"] = _per_seed(table, lab, LAST)
         out[f"{arm}_true_mm_s"] = _per_seed(table, lab, LAST, "mean_true_speed_mm_s")
-        cur = _curve(table, lab, METRIC)
+        cur = seed_curves(table, lab, METRIC)
         out[f"{arm}_settling"] = pd.Series({s: settling_iteration(cur[s].to_numpy(), LAST) for s in cur.columns})
     return pd.DataFrame(out).rename_axis("seed").reset_index()
 
@@ -312,7 +312,7 @@ def _size_permutation(table, rng):
     """Spearman(n, settling) over the size sweep's PSO swarms, p from permuting size labels within seeds."""
     rows = []
     for n in SIZES:
-        cur = _curve(table, arm_label("pso", n))
+        cur = seed_curves(table, arm_label("pso", n))
         rows += [(n, s, settling_iteration(cur[s].to_numpy()), float(cur[s].iloc[-1])) for s in cur.columns]
     sdf = pd.DataFrame(rows, columns=["n", "seed", "settling", "final"]).sort_values(["seed", "n"], ignore_index=True)
     rho = float(stats.spearmanr(sdf["n"], sdf["settling"]).statistic)
@@ -462,7 +462,7 @@ def _verdicts(tab, extra, parts, sp, margin, alpha, rng):
         put("cpso_no_extra_time", 200, "not judged", "central_200 is missing")
     if "sa_pso" in parts:
         t = parts["sa_pso"]
-        sa, pso = _curve(t, "sa", "mean_current_speed_mm_s"), _curve(t, "pso")
+        sa, pso = seed_curves(t, "sa", "mean_current_speed_mm_s"), seed_curves(t, "pso")
         ratio = np.array([(settling_iteration(sa[s].to_numpy(), 99) + 1) / (settling_iteration(pso[s].to_numpy(), 19) + 1)
                           for s in sa.columns])
         lo, hi = _bootstrap_median(ratio, rng)
