@@ -33,7 +33,7 @@ from hexlib.reproducibility import N_SE, describe, environment_fingerprint
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "build" / "reproduction.md"
-VERDICT_FILES = ("03_heldout.csv", "03_targets.csv", "13_claims.csv", "13_claims_uncalibrated.csv")
+VERDICT_FILES = ("03_heldout.csv", "03_targets.csv", "13_claims.csv", "13_claims_uncalibrated.csv", "15_verdicts.csv")
 VERDICT_COLUMNS = ("verdict", "claim_verdict")
 ESTIMATE_COLUMNS = ("estimate", "value", "mean_diff", "diff", "mean_mm_s", "ratio")
 Z95 = 1.959963984540054
