@@ -45,7 +45,7 @@ __all__ = [
     "ATLAS_FREQS_HZ", "ATLAS_DUTIES", "POOLS", "CHANNELS", "Atlas", "AtlasObjective",
     "load_atlas", "save_atlas", "synthetic_atlas", "hidden_parameters", "atlas_path", "pool_robots",
     "AtlasError", "StaleAtlasError", "pool_digest", "check_atlas", "fidelity_check",
-    "POOLS_V2", "load_atlas_v2", "v2_status", "v2_parts", "canonical",
+    "POOLS_V2", "load_atlas_v2", "v2_status", "v2_parts", "canonical", "restamp_atlas", "legacy_pool_digest",
 ]
 
 
@@ -157,32 +157,46 @@ def _rebuild_hint(pool: str) -> str:
     return f"rebuild it with `python -m hexlib.atlas_build build --pool {pool}` (or `make atlas`)"
 
 
-def pool_inputs(pool: str) -> dict:
+def pool_inputs(pool: str, form: str = "canonical") -> dict:
     """Everything that determines the atlas of ``pool``, as plain JSON-able data.
 
     The robots are regenerated from the pool's seed, so their resolved parameters stand for the
     parameter files (hexlib/data/nominal_robot.toml, hexlib/data/swarm_variance.toml) as far as the pool uses them.
+    ``form="canonical"`` (:func:`canonical`: 115 and 115.0 are one input) is what :func:`pool_digest`
+    hashes; ``"legacy"`` (``repr()`` of robots and settings) is the form the files were first stamped with.
     """
     from .model import MODEL_VERSION
     from .model.sim import SimSettings
 
+    if form not in ("canonical", "legacy"):
+        raise ValueError(f"form={form!r}: valid values are 'canonical', 'legacy'")
     diversity, n, seed = POOLS[pool]
-    return {
+    robots, settings = pool_robots(pool), SimSettings()
+    inputs = {
         "pool": pool, "diversity": diversity, "n_robots": n, "seed": seed, "variant": POOL_VARIANTS.get(pool),
-        "robots": [repr(r) for r in pool_robots(pool)],
+        "robots": [repr(r) for r in robots] if form == "legacy" else robots,
         "model_version": MODEL_VERSION,
-        "settings": repr(SimSettings()), "atlas_version": ATLAS_VERSION,
+        "settings": repr(settings) if form == "legacy" else settings, "atlas_version": ATLAS_VERSION,
         "frequency_hz": ATLAS_FREQS_HZ.tolist(), "duty_cycle": ATLAS_DUTIES.tolist(),
         "channels": [c.record() for c in CHANNELS],
     }
+    return inputs if form == "legacy" else canonical(inputs)
 
 
 def pool_digest(pool: str) -> str:
-    """sha256 of :func:`pool_inputs`: an atlas whose stored digest differs is stale."""
+    """sha256 of :func:`pool_inputs` in canonical form: an atlas whose stored digest differs is stale."""
     if pool not in POOLS:
         raise ValueError(f"pool={pool!r}: valid pools are {sorted(POOLS)}")
-    blob = json.dumps(pool_inputs(pool), sort_keys=True).encode()
-    return hashlib.sha256(blob).hexdigest()
+    return hashlib.sha256(json.dumps(pool_inputs(pool), sort_keys=True).encode()).hexdigest()
+
+
+def legacy_pool_digest(pool: str) -> str:
+    """The digest atlas files were stamped with before the canonical form (``repr()`` of robots and
+    settings). Only :func:`restamp_atlas` uses it, to check that a file's inputs are today's before it
+    is stamped with :func:`pool_digest`."""
+    if pool not in POOLS:
+        raise ValueError(f"pool={pool!r}: valid pools are {sorted(POOLS)}")
+    return hashlib.sha256(json.dumps(pool_inputs(pool, "legacy"), sort_keys=True).encode()).hexdigest()
 
 
 def save_atlas(atlas: Atlas, path) -> Path:
@@ -194,9 +208,10 @@ def save_atlas(atlas: Atlas, path) -> Path:
                 hidden_names=list(atlas.hidden_names))
     # channels as float32 keep the files small (the sensing features need ~4 significant digits);
     # speeds stay float64 so tests can compare them bit for bit with fresh simulations
-    np.savez_compressed(path, speed_mm_s=atlas.speed_mm_s, channels=np.asarray(atlas.channels, np.float32),
-                        valid=atlas.valid, hidden=atlas.hidden, frequency_hz=atlas.frequency_hz,
-                        duty_cycle=atlas.duty_cycle, meta=np.array(json.dumps(meta)))
+    arrays = dict(speed_mm_s=atlas.speed_mm_s, channels=np.asarray(atlas.channels, np.float32), valid=atlas.valid,
+                  hidden=atlas.hidden, frequency_hz=atlas.frequency_hz, duty_cycle=atlas.duty_cycle)
+    meta["content_sha256"] = _arrays_sha256(arrays)  # checked on every load: an edited array is refused
+    np.savez_compressed(path, meta=np.array(json.dumps(meta)), **arrays)
     return path
 
 
@@ -359,10 +374,44 @@ def _read_atlas_file(path: Path, pool: str) -> Atlas:
     for key, shape in expect.items():
         if arrays[key].shape != shape:
             raise AtlasError(f"{path}: array {key} has shape {arrays[key].shape}, its metadata says {shape}; {fix}")
+    if "content_sha256" not in meta:
+        raise AtlasError(f"{path} carries no content hash (written before atlases had one): stamp it with `python -m "
+                         f"hexlib.atlas_build restamp --pool {pool}` (checks its inputs are today's first) or {fix}")
+    if _arrays_sha256(arrays) != meta["content_sha256"]:
+        raise AtlasError(f"{path}: its arrays do not match their stored sha256 (edited or damaged file); {fix}")
+    if pool in POOLS and not (np.array_equal(arrays["frequency_hz"], ATLAS_FREQS_HZ)
+                              and np.array_equal(arrays["duty_cycle"], ATLAS_DUTIES)):
+        raise StaleAtlasError(f"{path}: its grid ({nf} x {nd}) is not today's ({ATLAS_FREQS_HZ.size} x "
+                              f"{ATLAS_DUTIES.size}); {fix}")
+    bad = ~np.isfinite(arrays["speed_mm_s"][arrays["valid"].astype(bool)])
+    if bad.any():
+        raise AtlasError(f"{path}: {int(bad.sum())} speeds of valid robots are not finite; {fix}")
     return Atlas(pool=pool, diversity=float(meta["diversity"]), frequency_hz=arrays["frequency_hz"],
                  duty_cycle=arrays["duty_cycle"], speed_mm_s=arrays["speed_mm_s"],
                  channels=arrays["channels"].astype(float), channel_names=tuple(meta["channels"]),
                  valid=arrays["valid"], hidden=arrays["hidden"], hidden_names=tuple(meta["hidden_names"]), meta=meta)
+
+
+def restamp_atlas(pool: str, directory=None) -> str:
+    """Stamp an atlas file written before the canonical digest and the content hash: only if its stored
+    digest is the legacy digest of today's inputs (nothing it depends on changed), rewrite it with the
+    canonical :func:`pool_digest` and the sha256 of its arrays, the arrays untouched. Returns "restamped",
+    "current" (already stamped) or raises :class:`StaleAtlasError` (its inputs changed: rebuild it)."""
+    path = atlas_path(pool, directory)
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        arrays = {k: z[k] for k in ("speed_mm_s", "channels", "valid", "hidden", "frequency_hz", "duty_cycle")}
+    if "content_sha256" in meta and meta.get("inputs_digest") == pool_digest(pool):
+        return "current"
+    if meta.get("inputs_digest") != legacy_pool_digest(pool):
+        raise StaleAtlasError(f"{path}: its stored digest is not that of today's inputs, so it cannot be restamped; "
+                              f"{_rebuild_hint(pool)}")
+    meta.update(inputs_digest=pool_digest(pool), restamped_from=meta["inputs_digest"],
+                content_sha256=_arrays_sha256(arrays))
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)
+    os.replace(tmp, path)
+    return "restamped"
 
 
 def check_atlas(atlas: Atlas, path=None) -> None:

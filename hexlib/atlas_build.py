@@ -215,6 +215,9 @@ def main(argv=None):
     b2.add_argument("--backend", default=None)
     b2.add_argument("--max-parts", type=int, default=None, help="stop after building this many parts")
     sub.add_parser("status-v2", help="the state of every part of the atlas-v2 pools")
+    rs = sub.add_parser("restamp", help="stamp atlas files written before the canonical digest and content hash "
+                                        "(only if their inputs are today's)")
+    rs.add_argument("--pool", action="append", choices=sorted(atlas.POOLS), help="pool(s); default: all")
     sub.add_parser("info", help="describe the stored atlases")
     c = sub.add_parser("check", help="exit 1 if any atlas is missing or stale")
     c.add_argument("--pool", action="append", choices=sorted(atlas.POOLS), help="pool(s); default: all")
@@ -229,6 +232,10 @@ def main(argv=None):
             for path in build_atlas_v2(pool, robots_per_cell=args.robots_per_cell, n_jobs=args.n_jobs,
                                        backend=args.backend, max_parts=args.max_parts):
                 print(f"wrote {path}")
+        return 0
+    if args.cmd == "restamp":
+        for pool in args.pool or list(atlas.POOLS):
+            print(f"{pool}: {atlas.restamp_atlas(pool)}")
         return 0
     if args.cmd == "status-v2":
         for pool in atlas.POOLS_V2:

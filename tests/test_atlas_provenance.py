@@ -136,3 +136,53 @@ def test_cli_check_and_if_stale(atlas_dir, monkeypatch, capsys):
     assert AB.main(["check", "--pool", "d1.0"]) in (0, 1)  # parses; real pools live elsewhere here
     monkeypatch.setattr(hexlib.model, "MODEL_VERSION", "model-vX")
     assert AB.atlas_status("tiny") == "stale"
+
+
+def test_a_number_written_as_an_integer_is_the_same_input(atlas_dir, monkeypatch, tmp_path):
+    """115 and 115.0 in a parameter file are one input: the canonical digest does not mark the atlas
+    stale (the repr-based digest the files were first stamped with did)."""
+    _tiny_registered(atlas_dir, monkeypatch)
+    text = params.NOMINAL_FILE.read_text()
+    assert "voltage_v = { value = 115.0," in text
+    legacy = A.legacy_pool_digest("tiny")
+    changed = tmp_path / "nominal_robot.toml"
+    changed.write_text(text.replace("voltage_v = { value = 115.0,", "voltage_v = { value = 115,"))
+    monkeypatch.setattr(params, "NOMINAL_FILE", changed)
+    assert load_atlas("tiny").n_robots == 1
+    assert A.legacy_pool_digest("tiny") != legacy
+
+
+def test_edited_arrays_are_refused(atlas_dir, monkeypatch):
+    """Doubled speeds or another grid under copied metadata, and a NaN node, are refused by name."""
+    a = _tiny_registered(atlas_dir, monkeypatch)
+    path = atlas_dir / "tiny.npz"
+    with np.load(path) as z:
+        d = {k: z[k] for k in z.files}
+    np.savez_compressed(path, **dict(d, speed_mm_s=2 * d["speed_mm_s"]))
+    with pytest.raises(AtlasError, match=r"tiny\.npz: its arrays do not match their stored sha256.*" + REBUILD):
+        load_atlas("tiny")
+    save_atlas(A.Atlas(**{**a.__dict__, "speed_mm_s": np.where(np.eye(2, dtype=bool)[None], np.nan, 1.0)}), path)
+    with pytest.raises(AtlasError, match="2 speeds of valid robots are not finite"):
+        load_atlas("tiny")
+    save_atlas(A.Atlas(**{**a.__dict__, "frequency_hz": np.array([50.0, 975.0])}), path)  # self-consistent file
+    with pytest.raises(StaleAtlasError, match=r"its grid \(2 x 2\) is not today's"):
+        load_atlas("tiny")
+
+
+def test_restamp_only_when_the_inputs_are_todays(atlas_dir, monkeypatch):
+    a = _tiny_registered(atlas_dir, monkeypatch)
+    path = atlas_dir / "tiny.npz"
+    with np.load(path) as z:
+        d = {k: z[k] for k in z.files}
+    meta = json.loads(str(d["meta"]))
+    old = {k: v for k, v in meta.items() if k != "content_sha256"}
+    np.savez_compressed(path, **dict(d, meta=np.array(json.dumps(dict(old, inputs_digest=A.legacy_pool_digest("tiny"))))))
+    with pytest.raises(AtlasError, match="carries no content hash.*restamp --pool tiny"):
+        load_atlas("tiny")
+    assert AB.main(["restamp", "--pool", "tiny"]) == 0
+    b = load_atlas("tiny")
+    assert A.content_digest(b) == A.content_digest(a) and b.meta["restamped_from"] == A.legacy_pool_digest("tiny")
+    assert A.restamp_atlas("tiny") == "current"
+    np.savez_compressed(path, **dict(d, meta=np.array(json.dumps(dict(old, inputs_digest="0" * 64)))))
+    with pytest.raises(StaleAtlasError, match="cannot be restamped"):
+        A.restamp_atlas("tiny")
