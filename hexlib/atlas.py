@@ -656,10 +656,25 @@ ATLAS_V2_MEMBERS = 2
 #: robots per part file: a part is built, checked and committed whole (~25 min on 2 cores), so a build
 #: that spans sessions or machines loses at most one part, and each part records its own environment
 ATLAS_V2_PART = 100
-#: name -> (diversity, n_robots, seed); robot k is robot k of sample_swarm(n_robots, default_rng(seed))
+#: name -> (diversity, n_robots, seed); robot k is robot k of sample_swarm(n_robots, default_rng(seed)), drawn
+#: from the knob setting of POOL_V2_KNOBS where the pool has one. In build order: the central pool of
+#: amendment 2 (1600 robots: 200-robot swarms overlap by 1/8), its robustness rows ([amendment_2.robustness]:
+#: V0 110/115/120 V x leg root-height sigma 0/0.05 mm, and uncalibrated-v1; 400 robots each) and the
+#: diversity pools of diversity_hurts_pso (>= 400 robots; d1.0 is the level 1 pool)
 POOLS_V2 = {
     "d1.0": (1.0, 1600, 61001),
+    "V110-s0.00": (1.0, 400, 63110), "V110-s0.05": (1.0, 400, 63111),
+    "V115-s0.00": (1.0, 400, 63115), "V115-s0.05": (1.0, 400, 63116),
+    "V120-s0.00": (1.0, 400, 63120), "V120-s0.05": (1.0, 400, 63121),
+    "d1.0-uncal": (1.0, 400, 62001),
+    "d0.0": (0.0, 1, 61000),
+    "d0.5": (0.5, 400, 62003),
+    "d2.0": (2.0, 400, 62002),
 }
+#: pool -> (drive_voltage_v, root_height_sigma_m) of hexlib.params.knob_setting, or a variant name of
+#: hexlib/data/model_variants.toml; pools not listed use the default (calibrated) model
+POOL_V2_KNOBS = {**{name: (float(name[1:4]), float(name.split("-s")[1]) * 1e-3) for name in POOLS_V2 if name[0] == "V"},
+                 "d1.0-uncal": "uncalibrated-v1"}
 
 
 def atlas_v2_dir(pool: str, directory=None) -> Path:
@@ -690,9 +705,21 @@ def v2_pool_robots(pool: str, start: int = 0, stop: int | None = None):
     """Robots ``start:stop`` of an atlas-v2 pool, regenerated from its seed (memoised per pool entry)."""
     from .swarm import sample_swarm
 
-    diversity, n, seed = key = _check_v2_pool(pool)
+    diversity, n, seed = _check_v2_pool(pool)
+    knobs = POOL_V2_KNOBS.get(pool)
+    key = (diversity, n, seed, knobs)
     if _V2_ROBOTS.get(pool, (None,))[0] != key:
-        _V2_ROBOTS[pool] = (key, sample_swarm(n, np.random.default_rng(seed), diversity=diversity))
+        rng = np.random.default_rng(seed)
+        if isinstance(knobs, str):
+            robots = sample_swarm(n, rng, diversity=diversity, variant=knobs)
+        elif knobs is not None:
+            from .params import knob_setting
+
+            base, spec = knob_setting(*knobs)
+            robots = sample_swarm(n, rng, diversity=diversity, base=base, spec=spec)
+        else:
+            robots = sample_swarm(n, rng, diversity=diversity)
+        _V2_ROBOTS[pool] = (key, robots)
     return _V2_ROBOTS[pool][1][start:stop]
 
 
@@ -720,7 +747,8 @@ def canonical(obj):
 
 
 def v2_part_inputs(pool: str, start: int, stop: int) -> dict:
-    """Everything that determines one atlas-v2 part, as canonical data (see :func:`canonical`)."""
+    """Everything that determines one atlas-v2 part, as canonical data (see :func:`canonical`). A pool's
+    knob setting (:data:`POOL_V2_KNOBS`) enters through its robots' resolved parameters."""
     from .model import MODEL_VERSION
     from .model.sim import Ensemble, SimSettings
 

@@ -151,3 +151,16 @@ def test_draw_block_swarms_of_one_seed_are_disjoint(monkeypatch):
     with pytest.raises(ValueError, match="two integers"):
         studies.study_config(draw_block=[6.0, 0])
     assert studies.study_config(draw_block=None) == studies.study_config()
+
+
+def test_registered_v2_pools_and_their_knobs():
+    """The atlas-v2 pools of amendment 2: 1600 robots at the calibrated model, the 3 x 2 robustness grid
+    and uncalibrated-v1 at 400 each, the diversity pools; a knob setting reaches the robots."""
+    assert A.POOLS_V2["d1.0"] == (1.0, 1600, 61001)
+    rob = {k: v for k, v in A.POOL_V2_KNOBS.items() if k.startswith("V")}
+    assert sorted(rob.values()) == [(v, s) for v in (110.0, 115.0, 120.0) for s in (0.0, 5e-5)]
+    assert all(A.POOLS_V2[k][1] == 400 for k in rob) and A.POOLS_V2["d1.0-uncal"][1] == 400
+    assert len({seed for _, _, seed in A.POOLS_V2.values()}) == len(A.POOLS_V2)  # every pool its own robots
+    assert A.v2_pool_robots("V120-s0.05", 0, 1)[0].drive.voltage_v == 120.0
+    assert A.v2_pool_robots("d1.0-uncal", 0, 1)[0].drive.voltage_v == 100.0
+    assert A.v2_pool_robots("d1.0", 0, 1)[0].drive.voltage_v == 115.0
