@@ -36,7 +36,7 @@ from .claimspec import arm_label
 from .statistics import paired_difference, t_interval
 
 __all__ = ["A2_DIR", "PARTS", "Part", "part_configs", "run_part", "load_part", "load_parts", "part_status",
-           "fresh_trials", "family", "central_table", "instrument_check", "FAMILY_TESTS"]
+           "fresh_trials", "family", "central_table", "instrument_check", "robustness_table", "FAMILY_TESTS"]
 
 A2_DIR = CLAIMS_DIR / "a2"
 POOL = "d1.0"
@@ -59,6 +59,7 @@ class Part:
     trial_spread: bool = True
     chunk: int = 0              # seeds per file (0: one file)
     what: str = field(default="", compare=False)
+    pool: str = POOL            # the atlas-v2 pool the swarms are drawn from
 
 
 def _parts() -> dict[str, Part]:
@@ -75,6 +76,12 @@ def _parts() -> dict[str, Part]:
     for p in list(out.values()):
         out[p.name + "_nospread"] = Part(p.name + "_nospread", p.kind, p.seeds, p.n_robots, False, p.chunk,
                                          f"{p.what}: sensitivity without the replayed spread")
+    # [amendment_2.robustness]: the central test at 50 robots (PSO, CPSO) on each knob variant's pool
+    from .atlas import POOL_V2_KNOBS
+
+    for pool in POOL_V2_KNOBS:
+        out[f"robust_{pool}"] = Part(f"robust_{pool}", "robust", range(5000, 5520), 50, chunk=520, pool=pool,
+                                     what=f"robustness of cpso_gain_fig10 at 50 robots on pool {pool}")
     # the instrument check ([amendment_2.simulated]): the simulator in the loop on fresh robots of the model
     out["simulated_200"] = Part("simulated_200", "simulated", range(4000, 4020), 200, False, chunk=2,
                                 what="instrument check: PSO and CPSO, simulator in the loop, 200 fresh robots")
@@ -97,7 +104,9 @@ def _part(name: str) -> Part:
 def part_configs(name: str) -> list[dict]:
     """The study configurations of a part (labels from :func:`hexlib.claimspec.arm_label`)."""
     p = _part(name)
-    v2 = dict(pool=POOL, atlas="v2", trial_spread=p.trial_spread)
+    v2 = dict(pool=p.pool, atlas="v2", trial_spread=p.trial_spread)
+    if p.kind == "robust":
+        return [arm_config(a, p.n_robots, arm_label(a, p.n_robots), n_iter=50, w_group=0.8, **v2) for a in ("pso", "cpso")]
     if p.kind == "central":
         return [arm_config(a, p.n_robots, arm_label(a, p.n_robots), n_iter=50, w_group=0.8, **v2) for a in CENTRAL_ARMS]
     if p.kind == "sa_pso":
@@ -298,6 +307,28 @@ def instrument_check(parts: dict) -> pd.DataFrame:
                          tabulated_mm_s=float(d_tab.mean()), tabulated_swarms=len(d_tab),
                          difference_mm_s=float(d_sim.mean() - d_tab.mean()), ci_lo=float(ci.low), ci_hi=float(ci.high),
                          agree=bool(ci.low <= 0 <= ci.high)))
+    return pd.DataFrame(rows)
+
+
+def robustness_table(parts: dict, claims: dict | None = None) -> pd.DataFrame:
+    """[amendment_2.robustness]: per knob variant whose part exists, CPSO - PSO at iteration 49 (50 robots)
+    with its 95 % CI and the central rule's verdict on the raw one-sided p (no Holm family: sensitivity)."""
+    from .atlas import POOL_V2_KNOBS
+    from .claims import amendment2_verdict
+
+    claims = claims or load_claims()
+    margin = float(claims["amendment_2"]["equivalence_margin_mm_s"])
+    rows = []
+    for pool, knobs in POOL_V2_KNOBS.items():
+        t = parts.get(f"robust_{pool}")
+        if t is None:
+            continue
+        d = _per_seed(t, arm_label("cpso", 50), LAST) - _per_seed(t, arm_label("pso", 50), LAST)
+        r = paired_difference(d.dropna().to_numpy(), margin=margin)
+        v0, sigma = (knobs, None) if isinstance(knobs, str) else knobs
+        rows.append(dict(pool=pool, drive_voltage_v=v0, root_height_sigma_mm=None if sigma is None else 1e3 * sigma,
+                         swarms=r.n, estimate=r.mean, ci_lo=r.ci_lo, ci_hi=r.ci_hi, p_raw=r.p_greater,
+                         verdict=amendment2_verdict(r, r.p_greater, margin=margin)))
     return pd.DataFrame(rows)
 
 

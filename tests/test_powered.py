@@ -26,11 +26,12 @@ def test_parts_follow_the_registration():
     assert "seeds 200-219" in load_claims()["amendment_2"]["claims"]["individual_below_coordinated"]["data"]
     for name, p in P.PARTS.items():
         for c in P.part_configs(name):
-            assert c["atlas"] == "v2" and c["trial_spread"] is p.trial_spread and c["pool"] == "d1.0"
+            assert c["atlas"] == "v2" and c["trial_spread"] is p.trial_spread and c["pool"] == p.pool
     # the size sweep: the five swarms of a seed are consecutive disjoint blocks of one draw of 380
     blocks = sorted({(c["n_robots"], tuple(c["draw_block"])) for c in P.part_configs("size")})
     assert [b for _, (_, b) in blocks] == [0, 10, 30, 80, 180] and {t for _, (t, _) in blocks} == {380}
     assert len(P.FAMILY_TESTS) == 14
+    assert {p.pool for p in P.PARTS.values() if not p.name.startswith("robust_")} == {"d1.0"}
 
 
 @pytest.fixture
@@ -115,3 +116,14 @@ def test_instrument_check_welch_rule():
                                         + np.where(t["label"].str.startswith("cpso"), 2.0, 0.0))
     assert not P.instrument_check({"central_50": tab, "simulated_50": far})["agree"].iloc[0]
     assert P.instrument_check({"central_50": tab}).empty
+
+
+def test_robustness_rows_use_the_central_rule_without_holm():
+    rng = np.random.default_rng(9)
+    t = _fake_central(50, 0.6, range(40), rng)
+    t = t[t["label"].isin(["pso@50", "cpso@50"])]
+    out = P.robustness_table({"robust_V110-s0.05": t})
+    assert list(out["pool"]) == ["V110-s0.05"] and out["drive_voltage_v"].iloc[0] == 110.0
+    assert out["root_height_sigma_mm"].iloc[0] == pytest.approx(0.05) and out["verdict"].iloc[0] == "reproduced"
+    assert P.part_configs("robust_d1.0-uncal")[0]["pool"] == "d1.0-uncal"
+    assert {len(P.PARTS[f"robust_{k}"].seeds) for k in A.POOL_V2_KNOBS} == {520}
