@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._validation import check_int
 from .data import data_dir
 
 #: the agreement rule between environments: |stored - fresh| <= max(ABS_FLOOR_MM_S, N_SE * combined SE)
@@ -274,7 +275,7 @@ def read_fingerprint(path: Path | str) -> dict | None:
 
 def recheck_trials(stored_speed_mm_s, robots, frequency_hz, duty_cycle, *, stored_fingerprint: dict | None,
                    what: str, stored_se_mm_s=None, stored_feature=None, feature=None, ensemble=None,
-                   settings=None, stored_ensemble=None) -> list[Agreement]:
+                   settings=None, stored_ensemble=None, stored_members: int | None = None) -> list[Agreement]:
     """Re-simulate stored trials and judge them by :func:`compare_simulated`.
 
     Same environment: the stored numbers must be the plain trial (member 0), or, when they are the means
@@ -282,9 +283,18 @@ def recheck_trials(stored_speed_mm_s, robots, frequency_hz, duty_cycle, *, store
     Another environment: the stored speed against the mean of a fresh perturbation ensemble; a stored
     single trial (``stored_se_mm_s`` None) carries the fresh member spread as its SE.  ``feature``
     (measure, leg, phase_deg) also compares ``stored_feature`` (stored as float32: its floor is two
-    float32 spacings).  Returns the speed agreement and, with a feature, the feature agreement.
+    float32 spacings).  ``stored_members`` K: the stored speeds are means of the first K members of the
+    default ensemble (atlas-v2: 2), re-run as such in the same environment; elsewhere their SE is the
+    fresh ensemble's member SD / sqrt(K) (a K-member spread is itself too uncertain to be the yardstick).
+    Returns the speed agreement and, with a feature, the feature agreement.
     """
     from .model.sim import Ensemble, as_ensemble, walking_speed
+
+    if stored_members is not None:
+        if stored_ensemble is not None:
+            raise ValueError(f"{what}: give stored_members or stored_ensemble, not both")
+        stored_members = check_int(stored_members, "stored_members", low=2, high=256)
+        stored_ensemble = Ensemble.full(stored_members)
 
     current = environment_fingerprint()
     same = same_environment(stored_fingerprint, current)
@@ -300,6 +310,8 @@ def recheck_trials(stored_speed_mm_s, robots, frequency_hz, duty_cycle, *, store
         det = walking_speed(robots, frequency_hz, duty_cycle, return_details=True,
                             ensemble=Ensemble.full(CHECK_MEMBERS) if ensemble is None else as_ensemble(ensemble), **kw)
         fresh, fresh_se = det.speed_mm_s, det.speed_se_mm_s
+        if stored_members is not None:
+            stored_se_mm_s = det.speed_sd_mm_s / np.sqrt(stored_members)
         if stored_se_mm_s is None and stored_ensemble is not None:
             raise ValueError(f"{what}: stored ensemble means need their stored SE (stored_se_mm_s)")
         stored_se = det.speed_sd_mm_s if stored_se_mm_s is None else stored_se_mm_s

@@ -164,3 +164,29 @@ def test_registered_v2_pools_and_their_knobs():
     assert A.v2_pool_robots("V120-s0.05", 0, 1)[0].drive.voltage_v == 120.0
     assert A.v2_pool_robots("d1.0-uncal", 0, 1)[0].drive.voltage_v == 100.0
     assert A.v2_pool_robots("d1.0", 0, 1)[0].drive.voltage_v == 115.0
+
+
+def _committed_parts():
+    return sorted((A.ATLAS_DIR / "v2").glob("*/robots_*.npz"))
+
+
+@pytest.mark.parametrize("path", _committed_parts(), ids=lambda p: f"{p.parent.name}/{p.stem}")
+def test_committed_v2_parts_are_real_simulations(path):
+    """Two random nodes of every committed atlas-v2 part re-simulated by the one re-simulation rule:
+    the two-member mean bit for bit in the environment that built the part, elsewhere within
+    max(0.01 mm/s, 4 SE) of a 32-member ensemble (the stored mean's SE from the fresh member SD / sqrt 2)."""
+    from hexlib.reproducibility import recheck_trials
+
+    pool = path.parent.name
+    start, stop = (int(x) for x in path.stem.split("_")[1].split("-"))
+    arrays, meta = A.read_v2_part(path, pool, start, stop + 1)
+    rng = np.random.default_rng(sum(map(ord, path.stem)))
+    r = rng.choice(np.flatnonzero(arrays["valid"]), 2)
+    fi = rng.integers(0, A.ATLAS_FREQS_HZ.size, 2)
+    di = rng.integers(0, A.ATLAS_DUTIES.size, 2)
+    robots = A.v2_pool_robots(pool, start, stop + 1)
+    (check,) = recheck_trials(arrays["speed_mm_s"][r, fi, di], [robots[i] for i in r], A.ATLAS_FREQS_HZ[fi],
+                              A.ATLAS_DUTIES[di], stored_fingerprint=meta["environment"], what=f"atlas-v2 {path.stem}",
+                              stored_members=meta["members"])
+    assert check.n_compared == 2
+    check.check()
