@@ -59,10 +59,10 @@ def test_every_internal_link_resolves(book):
 
 
 def test_landing_page_states_the_answer_from_the_verdicts(book):
-    from hexlib.book.claims import answer_summary
+    from hexlib.book.claims import answer_from
 
     text = (book / "index.html").read_text()
-    s = answer_summary(pd.read_csv(ROOT / "data" / "results" / "13_claims.csv"))
+    s = answer_from(ROOT / "data" / "results")
     for line in s["lines"]:
         assert line.split(":")[0] in text
     assert "13_fig10_bands.png" in text and "<details>" in text and 'class="badge"' in text
@@ -94,3 +94,19 @@ def test_first_screen_holds_the_answer_and_a_figure(book, tmp_path):
     answer_top, figure_top, width = float(m.group(1)), float(m.group(2)), int(m.group(3))
     assert 0 <= answer_top < 900 and 0 <= figure_top < 900, (answer_top, figure_top)
     assert width > 0, "the figure did not load"
+
+
+def test_the_powered_verdict_answers_once_judged():
+    """Notebook 15's central verdict replaces the 20-swarm answer once it exists; before, the answer
+    says it is pending (tables made here, not the committed ones)."""
+    from hexlib.book.claims import answer_summary
+
+    claims = pd.read_csv(ROOT / "data" / "results" / "13_claims.csv")
+    pending = pd.DataFrame({"claim": ["cpso_gain_fig10"] * 2, "size": [200, 50], "verdict": ["not judged"] * 2,
+                            "ours": ["-"] * 2})
+    assert "not judged yet" in answer_summary(claims, pending)["lines"][2]
+    done = pending.assign(verdict=["contradicted", "equivalent"], ours=["CPSO - pso -0.150 [-0.21, -0.09]", "x"])
+    line = answer_summary(claims, done)["lines"][2]
+    assert line.startswith("Does CPSO beat PSO? Amendment 2's powered test (notebook 15): contradicted at 200 robots")
+    assert "equivalent at 50 robots" in line and "not judged" not in line
+    assert answer_summary(claims)["lines"][2] == answer_summary(claims, None)["lines"][2]

@@ -43,9 +43,9 @@ def _title(nb_path: Path) -> str:
 
 
 def landing_page(claims: pd.DataFrame, notebooks: list[Path]) -> str:
-    from hexlib.book.claims import answer_html, answer_summary, badge_html, claim_titles
+    from hexlib.book.claims import answer_from, answer_html, badge_html, claim_titles
 
-    out = ["# hexswarm: the answer first", "", answer_html(answer_summary(claims)), "",
+    out = ["# hexswarm: the answer first", "", answer_html(answer_from(RESULTS)), "",
             "```{figure} figures/13_fig10_bands.png",
             ":alt: PSO and CPSO swarm mean speed per iteration at 200 and 50 robots, with 95 % bands",
             ":width: 100%", "",

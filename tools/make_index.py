@@ -87,14 +87,13 @@ def _results_html() -> tuple[str, str]:
 def _answer_html(html_dir: Path) -> str:
     """The answer first: the three generated lines, the verdict badges and the Fig. 10 figure (the same
     source as the README and the book: hexlib.book.claims.answer_summary)."""
-    import pandas as pd
 
-    from hexlib.book.claims import answer_html, answer_summary
+    from hexlib.book.claims import answer_from, answer_html
 
-    path = ROOT / "data" / "results" / "13_claims.csv"
-    if not path.exists():
+    summary = answer_from(ROOT / "data" / "results")
+    if summary is None:
         return "<p><em>No verdicts yet: run make reproduce (notebook 13).</em></p>"
-    answer = answer_html(answer_summary(pd.read_csv(path)))
+    answer = answer_html(summary)
     fig = ROOT / "figures" / "13_fig10_bands.png"
     img = ""
     if fig.exists():

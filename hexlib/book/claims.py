@@ -151,10 +151,12 @@ VERDICT_COLOURS = {"reproduced": "#1a7f37", "not reproduced": "#9a6700", "not sh
                    "contradicted": "#cf222e", "reported": "#0969da", "equivalent": "#8250df", "inconclusive": "#6e7781"}
 
 
-def answer_summary(claims: pd.DataFrame) -> dict:
+def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) -> dict:
     """The answer first, from notebook 13's verdict table (``13_claims.csv``): the confirmatory claims
     reproduced and not (one entry per claim, by its claim-level verdict), the verdict counts, and the
-    CPSO - PSO estimates with their CIs at each swarm size; texts for the README and the book."""
+    CPSO - PSO estimates with their CIs at each swarm size; texts for the README and the book.
+    ``powered``: notebook 15's verdicts (``15_verdicts.csv``, amendment 2); once its central claim is
+    judged, that verdict answers the CPSO question (it was registered to decide it)."""
     conf = claims[claims["role"] == "confirmatory"]
     by_claim = conf.drop_duplicates("claim").set_index("claim")["claim_verdict"]
     titles = claim_titles()
@@ -185,9 +187,17 @@ def answer_summary(claims: pd.DataFrame) -> dict:
     from ..paper import value
 
     paper = round(value("fig10.cpso_mean_mm_s") - value("fig10.pso_mean_mm_s"), 6)
+    central = None if powered is None else powered[powered["claim"] == "cpso_gain_fig10"]
+    judged = None if central is None else central[central["verdict"] != "not judged"]
     if tab and all(r["ci_lo"] < 0.0 < paper < r["ci_hi"] for r in tab):
         answer += (f" The tabulated CIs hold both 0 and the paper's +{paper:g} mm/s: these swarms cannot tell them apart;"
-                   " the powered test of amendment 2 (data/claims.toml) decides it.")
+                   " the powered test of amendment 2 (data/claims.toml) decides it")
+        answer += "." if judged is None or not judged.empty else (
+            " (notebook 15); it is not judged yet: its registered runs wait for the 1600-robot atlas-v2 pool.")
+    if judged is not None and not judged.empty:  # the test registered to decide it answers
+        answer = ("Does CPSO beat PSO? Amendment 2's powered test (notebook 15): "
+                  + "; ".join(f"{r.verdict} at {r.size} robots, {r.ours}" for r in judged.itertuples())
+                  + ". Notebook 13's 20-swarm estimates: " + "; ".join(_g(r) for r in rows) + ".")
     lines = [
         f"Reproduced ({len(reproduced)} of {len(by_claim)} confirmatory claims): {'; '.join(reproduced) or 'none'}.",
         f"Not reproduced ({len(contradicted) + len(other)}): contradicted, {'; '.join(contradicted) or 'none'}; "
@@ -196,6 +206,18 @@ def answer_summary(claims: pd.DataFrame) -> dict:
     ]
     counts = conf.drop_duplicates("claim")["claim_verdict"].value_counts().to_dict()
     return {"lines": lines, "counts": counts, "gain": rows, "titles": title}
+
+
+def answer_from(results_dir) -> dict | None:
+    """:func:`answer_summary` of the verdict tables in ``results_dir``: ``13_claims.csv`` and, when it
+    exists, ``15_verdicts.csv``; None before notebook 13 has run (one reading for README, book, dashboard)."""
+    from pathlib import Path
+
+    d = Path(results_dir)
+    if not (d / "13_claims.csv").exists():
+        return None
+    powered = pd.read_csv(d / "15_verdicts.csv") if (d / "15_verdicts.csv").exists() else None
+    return answer_summary(pd.read_csv(d / "13_claims.csv"), powered)
 
 
 #: the styles of :func:`answer_html` and :func:`badge_html` (the book and the dashboard include them)
