@@ -701,13 +701,23 @@ def v2_part_path(pool: str, start: int, stop: int, directory=None) -> Path:
 _V2_ROBOTS: dict = {}
 
 
+def _parameter_files_sha() -> str:
+    """sha256 of the robot parameter files the pools are drawn from (read each call: they are small)."""
+    from . import params
+
+    h = hashlib.sha256()
+    for path in (params.NOMINAL_FILE, params.VARIANCE_FILE, params.VARIANTS_FILE):
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()
+
+
 def v2_pool_robots(pool: str, start: int = 0, stop: int | None = None):
     """Robots ``start:stop`` of an atlas-v2 pool, regenerated from its seed (memoised per pool entry)."""
     from .swarm import sample_swarm
 
     diversity, n, seed = _check_v2_pool(pool)
     knobs = POOL_V2_KNOBS.get(pool)
-    key = (diversity, n, seed, knobs)
+    key = (diversity, n, seed, knobs, _parameter_files_sha())  # an edited parameter file is not memoised over
     if _V2_ROBOTS.get(pool, (None,))[0] != key:
         rng = np.random.default_rng(seed)
         if isinstance(knobs, str):
@@ -822,6 +832,13 @@ def read_v2_part(path: Path, pool: str, start: int, stop: int, *, check: bool = 
     for key, shape in expect.items():
         if arrays[key].shape != shape:
             raise AtlasError(f"{path}: array {key} has shape {arrays[key].shape}, expected {shape}; {fix}")
+    valid = arrays["valid"].astype(bool)
+    for key in ("speed_mm_s", "speed_se_mm_s"):
+        bad = ~np.isfinite(arrays[key][valid])
+        if bad.any():
+            raise AtlasError(f"{path}: {int(bad.sum())} values of {key} of valid robots are not finite; {fix}")
+    if (arrays["speed_se_mm_s"][valid] < 0).any():
+        raise AtlasError(f"{path}: negative speed_se_mm_s at valid robots; {fix}")
     if check and meta.get("inputs_digest") != v2_part_digest(pool, start, stop):
         raise StaleAtlasError(f"{path} is stale: built from other inputs than today's model (robot parameter "
                               f"files, model version, settings, grid or pool changed); {fix}")
@@ -854,7 +871,7 @@ def load_atlas_v2(pool: str = "d1.0", directory=None, *, partial: bool = False) 
     diversity = _check_v2_pool(pool)[0]
     paths = {r: v2_part_path(pool, *r, directory) for r in v2_parts(pool)}
     stats = tuple((str(p), p.stat().st_mtime_ns, p.stat().st_size) if p.exists() else (str(p),) for p in paths.values())
-    key = ("v2", pool, POOLS_V2[pool], partial, stats)
+    key = ("v2", pool, POOLS_V2[pool], POOL_V2_KNOBS.get(pool), partial, stats, _parameter_files_sha())
     if key in _CACHE:  # same files, same pool entry: already checked
         return _CACHE[key]
     parts, missing = [], []
@@ -863,12 +880,17 @@ def load_atlas_v2(pool: str = "d1.0", directory=None, *, partial: bool = False) 
             parts.append(((a, b),) + read_v2_part(path, pool, a, b))
         else:
             missing.append(f"{a}-{b - 1}")
+    if partial and missing and len(parts) and parts[-1][0][0] > int(missing[0].split("-")[0]):
+        raise FileNotFoundError(f"atlas-v2 pool {pool!r}: partial=True loads only parts from robot 0 on without a "
+                                f"gap (robot indices must stay the pool's); robots {missing[0]} are missing before "
+                                f"a later part")
     if missing and not partial:
         raise FileNotFoundError(f"atlas-v2 pool {pool!r}: parts of robots {', '.join(missing)} are missing in "
                                 f"{atlas_v2_dir(pool, directory)}; build them with `python -m hexlib.atlas_build "
                                 f"build-v2 --pool {pool}` (resumable, ~25 min per part on 2 cores)")
     if not parts:
-        raise FileNotFoundError(f"atlas-v2 pool {pool!r}: no part in {atlas_v2_dir(pool, directory)}")
+        raise FileNotFoundError(f"atlas-v2 pool {pool!r}: no part in {atlas_v2_dir(pool, directory)}; build them with "
+                                f"`python -m hexlib.atlas_build build-v2 --pool {pool}`")
     cat = {k: np.concatenate([arr[k] for _, arr, _ in parts]) for k in ("speed_mm_s", "speed_se_mm_s", "channels",
                                                                        "valid", "hidden")}
     meta0 = parts[0][2]

@@ -396,8 +396,34 @@ def run_heldout_rerun(protocol: dict, point: dict, *, cache_dir=None, progress="
     from .sweep import run_sweep
 
     (configs, seeds), = [(c, s) for c, s in heldout_plan(protocol, point) if c[0]["algorithm"] == "pso"]
+    # its own cache key: cells of the original held-out run (old clustering) must never be served here
     return run_sweep(heldout_cell, configs, seeds, cache_dir=cache_dir, n_jobs=1, progress=progress,
-                     version=CALIBRATION_VERSION, cell_id="hexlib.calibration:heldout_cell")
+                     version=f"{CALIBRATION_VERSION}|heldout-rerun",
+                     cell_id="hexlib.calibration:heldout_cell")
+
+
+def heldout_rerun_stamp(amendment: int | None = 1) -> str:
+    """The stamp of the held-out re-run's tables: its amendment's protocol digest and the committed feature
+    (the form of ``inputs_digest.txt``; :func:`hexlib.sensing.stamp_is_current` reads it)."""
+    return protocol_digest(amendment=amendment) + "\n" + feature_stamp() + "\n"
+
+
+def load_heldout_rerun(amendment: int | None = 1) -> pd.DataFrame | None:
+    """``heldout_rerun.csv`` of an amendment; None before it is run; refused when its stamp is not today's."""
+    from .sensing import stamp_is_current
+
+    d = tables_dir(amendment)
+    path, stamp = d / "heldout_rerun.csv", d / "heldout_rerun_digest.txt"
+    if not path.exists():
+        return None
+    if not stamp.exists():
+        raise StaleCalibrationError(f"{path} has no stamp ({stamp.name}); rerun it with `python -m hexlib.calibration run "
+                                    f"rerun-heldout --amendment {amendment}`")
+    ok, why = stamp_is_current(stamp.read_text(), protocol_digest(amendment=amendment))
+    if not ok:
+        raise StaleCalibrationError(f"{path} was computed with another {why}; rerun it with `python -m "
+                                    f"hexlib.calibration run rerun-heldout --amendment {amendment}`")
+    return pd.read_csv(path)
 
 
 def heldout_rerun_verdicts(original: pd.DataFrame, rerun_runs: pd.DataFrame, protocol: dict) -> pd.DataFrame:
@@ -593,11 +619,12 @@ def main(argv=None) -> int:
         if args.stage == "rerun-heldout":
             from .reproducibility import write_fingerprint
 
-            tab = run_heldout_rerun(proto, point, cache_dir=cache)
+            tab = run_heldout_rerun(proto, point, cache_dir=cache / "heldout_rerun")
             tab.to_csv(out / "heldout_rerun_runs.csv", index=False)
             heldout_rerun_verdicts(pd.read_csv(out / "heldout.csv"), tab, proto).to_csv(out / "heldout_rerun.csv",
                                                                                         index=False)
-            # the original tables keep their own stamp; the re-run records its environment beside them
+            # the original tables keep their own stamp; the re-run records its inputs and environment beside them
+            (out / "heldout_rerun_digest.txt").write_text(heldout_rerun_stamp(args.amendment))
             write_fingerprint(out / "heldout_rerun_environment.json")
             print(f"stage rerun-heldout: {out / 'heldout_rerun.csv'}")
             return 0

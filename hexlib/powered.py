@@ -150,7 +150,8 @@ def _digest(p: Part, seeds: range) -> str:
 
 
 def part_status(name: str, directory=None) -> dict[str, str]:
-    """Per chunk file stem: "ok", "missing" or "stale"."""
+    """Per chunk file stem: "ok", "missing", "stale" (other inputs) or "damaged" (the table does not match
+    the sha256 its manifest recorded)."""
     p, d = _part(name), Path(directory or A2_DIR)
     out = {}
     for seeds in _chunks(p):
@@ -159,12 +160,16 @@ def part_status(name: str, directory=None) -> dict[str, str]:
         if not (d / f"{stem}.csv.gz").exists() or not man.exists():
             out[stem] = "missing"
             continue
-        out[stem] = "ok" if json.loads(man.read_text()).get("digest") == _digest(p, seeds) else "stale"
+        m = json.loads(man.read_text())
+        if m.get("file_sha256") != hashlib.sha256((d / f"{stem}.csv.gz").read_bytes()).hexdigest():
+            out[stem] = "damaged"  # the table is not the one its manifest was written for
+        else:
+            out[stem] = "ok" if m.get("digest") == _digest(p, seeds) else "stale"
     return out
 
 
 _KEEP = ("label", "algorithm", "n_robots", "seed", "iteration", "mean_speed_mm_s", "mean_true_speed_mm_s",
-         "mean_deployed_mm_s", "frac_oracle", "mean_current_speed_mm_s", "n_groups")
+         "mean_deployed_mm_s", "frac_oracle", "mean_current_speed_mm_s", "mean_current_measured_mm_s", "n_groups")
 
 
 def fresh_trials(n_robots: int = FRESH["n_robots"], seed: int = FRESH["seed"]) -> pd.DataFrame:
@@ -193,6 +198,8 @@ def run_part(name: str, *, directory=None, cache_dir=None, n_jobs: int = 1, prog
     from .studies import run_study
 
     p, d = _part(name), Path(directory or A2_DIR)
+    if max_chunks is not None:
+        max_chunks = check_int(max_chunks, "max_chunks", low=1)
     d.mkdir(parents=True, exist_ok=True)
     status = part_status(name, d)
     written = []
@@ -203,6 +210,7 @@ def run_part(name: str, *, directory=None, cache_dir=None, n_jobs: int = 1, prog
         if max_chunks is not None and len(written) >= max_chunks:
             break
         t0 = time.perf_counter()
+        digest = _digest(p, seeds)  # what the chunk is computed from; re-checked before it is written
         if p.kind == "fresh":
             table = fresh_trials(p.n_robots, seeds[0])
         elif p.kind == "simulated":
@@ -214,10 +222,14 @@ def run_part(name: str, *, directory=None, cache_dir=None, n_jobs: int = 1, prog
             cache = Path(cache_dir or CLAIMS_DIR / "cache" / "a2") / p.name
             table = run_study(part_configs(name), list(seeds), n_jobs=n_jobs, cache_dir=cache, progress=progress)
             table = table[[c for c in _KEEP if c in table.columns]]
+        if _digest(p, seeds) != digest:
+            raise StaleClaimsError(f"part {p.name} chunk {stem}: its inputs changed while it ran (atlas, model or "
+                                   "configuration); nothing was written; run it again")
         path = d / f"{stem}.csv.gz"
         # mtime 0: the same table gives the same bytes (git status stays clean on a re-run)
         table.to_csv(path, index=False, float_format="%.10g", compression={"method": "gzip", "mtime": 0})
-        manifest = {"part": p.name, "seeds": [seeds[0], seeds[-1]], "digest": _digest(p, seeds), "rows": len(table),
+        manifest = {"part": p.name, "seeds": [seeds[0], seeds[-1]], "digest": digest, "rows": len(table),
+                    "file_sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
                     "seconds": round(time.perf_counter() - t0, 1), "environment": environment_fingerprint()}
         (d / f"{stem}.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
         written.append(path)
@@ -230,7 +242,7 @@ def load_part(name: str, directory=None) -> pd.DataFrame:
     status = part_status(name, d)
     bad = {s: st for s, st in status.items() if st != "ok"}
     if bad:
-        err = StaleClaimsError if "stale" in bad.values() else FileNotFoundError
+        err = FileNotFoundError if set(bad.values()) == {"missing"} else StaleClaimsError
         raise err(f"amendment-2 part {name!r}: " + ", ".join(f"{s} {st}" for s, st in bad.items())
                   + f" in {d}; run it with `python -m hexlib.powered run --part {name}`")
     return pd.concat([pd.read_csv(d / f"{s}.csv.gz") for s in status], ignore_index=True)
@@ -266,6 +278,9 @@ FAMILY_TESTS = (
     ("cpso_no_extra_time (upper)", "cpso_no_extra_time", "central_200"),
 )
 METRIC = "mean_speed_mm_s"  # [amendment_2.interpretation] metric: the speed a trial reports
+#: SA's current state as its trials reported it (with trial_spread the measured, not the tabulated,
+#: speed of the accepted trial), so PSO / SA compares like with like
+SA_CURRENT = "mean_current_measured_mm_s"
 LAST = 49
 
 
@@ -278,6 +293,10 @@ def central_table(table: pd.DataFrame, n: int) -> pd.DataFrame:
     """Per seed of a central part: each arm's swarm-mean speed at iteration 49 (measured and tabulated
     mean) and its settling iteration (own curve, 5 % band of iteration 49)."""
     out = {}
+    missing = [arm_label(a, n) for a in CENTRAL_ARMS if arm_label(a, n) not in set(table["label"])]
+    if missing:
+        raise ValueError(f"central_table(n={n}): arms {missing} are not in the table (labels present: "
+                         f"{sorted(set(table['label']))})")
     for arm in CENTRAL_ARMS:
         lab = arm_label(arm, n)
         out[f"{arm}_mm_s"] = _per_seed(table, lab, LAST)
@@ -370,6 +389,9 @@ def family(parts: dict, *, rng: np.random.Generator, claims: dict | None = None)
     row per claim of the amendment with its estimate, interval and verdict by its registered rule. A test
     whose part is absent enters Holm with p = 1 and its claim is "not judged"."""
     check_generator(rng)
+    # every randomised test draws from its own child stream (in the order of FAMILY_TESTS, then the
+    # verdicts' bootstrap), so whether one part exists never moves another test's p-value or interval
+    streams = dict(zip([t for t, _, _ in FAMILY_TESTS] + ["pso_faster_than_sa"], rng.spawn(len(FAMILY_TESTS) + 1)))
     claims = claims or load_claims()
     a2 = claims["amendment_2"]
     margin = float(a2["equivalence_margin_mm_s"])
@@ -408,7 +430,7 @@ def family(parts: dict, *, rng: np.random.Generator, claims: dict | None = None)
                 f"(medians {np.median(c['cpso_settling']):g} vs {np.median(c['pso_settling']):g})")
         elif claim == "pso_vs_sa":
             t = parts[part]
-            ratio = (_per_seed(t, "pso", 19) / _per_seed(t, "sa", 99, "mean_current_speed_mm_s")).dropna()
+            ratio = (_per_seed(t, "pso", 19) / _per_seed(t, "sa", 99, SA_CURRENT)).dropna()
             m, lo, hi = t_interval(ratio)
             p = float(stats.ttest_1samp(ratio, 1.0, alternative="less").pvalue)
             add(test, claim, part, m, lo, hi, p, len(ratio), f"PSO / SA {m:.3f} [{lo:.3f}, {hi:.3f}]")
@@ -416,8 +438,7 @@ def family(parts: dict, *, rng: np.random.Generator, claims: dict | None = None)
             t = parts[part]
             t = t[t["seed"].between(200, 209)]
             li = int(t.loc[t["label"] == "population", "iteration"].max())
-            rel = (_per_seed(t, "population", li, "mean_true_speed_mm_s")
-                   / _per_seed(t, "population", 0, "mean_true_speed_mm_s") - 1)
+            rel = _per_seed(t, "population", li) / _per_seed(t, "population", 0) - 1  # measured: [interpretation]
             m, lo, hi = t_interval(rel)
             p = float(stats.ttest_1samp(rel, 0.0, alternative="greater").pvalue)
             add(test, claim, part, m, lo, hi, p, len(rel), f"relative change {100 * m:+.1f} % [{100 * lo:+.1f}, {100 * hi:+.1f}]")
@@ -427,21 +448,23 @@ def family(parts: dict, *, rng: np.random.Generator, claims: dict | None = None)
             add(test, claim, part, r.mean, r.ci_lo, r.ci_hi, r.p_greater, r.n,
                 f"PSO - Individual {r.mean:+.3f} [{r.ci_lo:+.3f}, {r.ci_hi:+.3f}] mm/s over {r.n} swarms")
         elif claim == "more_robots_fewer_iterations":
-            rho, p, close, sdf = _size_permutation(parts[part], rng)
+            rho, p, close, sdf = _size_permutation(parts[part], streams[test])
             extra[test] = close
             add(test, claim, part, rho, math.nan, math.nan, p, len(sdf),
                 f"Spearman(n, settling) {rho:+.3f} (permutation p {p:.3g}); final 50 vs 200 differ by {100 * close:.1f} %")
         elif claim in ("variability_falls_with_speed", "feature_tracks_speed"):
             t = parts[part]
             col, alt = ("variability_m", "less") if claim == "variability_falls_with_speed" else ("feature_m", "greater")
-            rho, p = _spearman_perm(t["speed_mm_s"], t[col], alt, rng)
-            _, p2 = _spearman_perm(t["speed_mm_s"], t[col], "two-sided", rng)
+            rho, p = _spearman_perm(t["speed_mm_s"], t[col], alt, streams[test])
+            _, p2 = _spearman_perm(t["speed_mm_s"], t[col], "two-sided", streams[test])
             extra[test] = p2
             add(test, claim, part, rho, math.nan, math.nan, p, len(t),
                 f"Spearman(speed, {col[:-2]}) {rho:+.3f} (one-sided permutation p {p:.3g}, two-sided {p2:.3g})")
     tab = pd.DataFrame(tests)
+    # an undefined p-value (constant differences) counts as no evidence: p = 1, so the family stays 14
+    tab["p_raw"] = tab["p_raw"].fillna(1.0)
     tab["p_holm"] = holm(tab["p_raw"].to_numpy())
-    return tab, _verdicts(tab, extra, parts, sp, margin, alpha, rng)
+    return tab, _verdicts(tab, extra, parts, sp, margin, alpha, streams["pso_faster_than_sa"])
 
 
 def _verdicts(tab, extra, parts, sp, margin, alpha, rng):
@@ -459,11 +482,11 @@ def _verdicts(tab, extra, parts, sp, margin, alpha, rng):
         v = amendment2_verdict(extra[r.test], r.p_holm, margin=margin, alpha=alpha) if r.judged else "not judged"
         put("cpso_gain_fig10", n, v, r.ours, r.estimate, r.ci_lo, r.ci_hi, r.p_holm)
     ctrl = [row[t] for t, c, _ in FAMILY_TESTS if c == "cpso_sensing_helps"]
-    if all(r.judged for r in ctrl):
-        ok = all(r.p_holm < alpha for r in ctrl)
-        below = any(r.ci_hi < 0 for r in ctrl)
-        v = "reproduced" if ok else "contradicted" if below else "not shown"
-        put("cpso_sensing_helps", "200, 50", v, "; ".join(f"{r.test}: {r.ours}" for r in ctrl))
+    if all(r.judged for r in ctrl):  # [decisions.cpso_sensing_helps] per row, all_rows for the claim
+        rule = sp["cpso_sensing_helps"].rule
+        each = [rule.verdict(r.estimate, r.ci_lo, r.ci_hi, r.p_holm) for r in ctrl]
+        v = "reproduced" if all(e == "reproduced" for e in each) else "not reproduced"
+        put("cpso_sensing_helps", "200, 50", v, "; ".join(f"{r.test}: {e}, {r.ours}" for r, e in zip(ctrl, each)))
     else:
         put("cpso_sensing_helps", "200, 50", "not judged", "a central part is missing")
     for claim in ("pso_vs_sa", "population_slight_gain"):
@@ -493,7 +516,7 @@ def _verdicts(tab, extra, parts, sp, margin, alpha, rng):
         put("cpso_no_extra_time", 200, "not judged", "central_200 is missing")
     if "sa_pso" in parts:
         t = parts["sa_pso"]
-        sa, pso = seed_curves(t, "sa", "mean_current_speed_mm_s"), seed_curves(t, "pso")
+        sa, pso = seed_curves(t, "sa", SA_CURRENT), seed_curves(t, "pso")
         ratio = np.array([(settling_iteration(sa[s].to_numpy(), 99) + 1) / (settling_iteration(pso[s].to_numpy(), 19) + 1)
                           for s in sa.columns])
         lo, hi = _bootstrap_median(ratio, rng)

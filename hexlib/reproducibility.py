@@ -291,8 +291,9 @@ def recheck_trials(stored_speed_mm_s, robots, frequency_hz, duty_cycle, *, store
     from .model.sim import Ensemble, as_ensemble, walking_speed
 
     if stored_members is not None:
-        if stored_ensemble is not None:
-            raise ValueError(f"{what}: give stored_members or stored_ensemble, not both")
+        if stored_ensemble is not None or stored_se_mm_s is not None:
+            raise ValueError(f"{what}: stored_members sets the stored ensemble and its SE; give it alone, without "
+                             "stored_ensemble or stored_se_mm_s")
         stored_members = check_int(stored_members, "stored_members", low=2, high=256)
         stored_ensemble = Ensemble.full(stored_members)
 

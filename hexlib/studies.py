@@ -173,6 +173,9 @@ def run_detail(config: dict, rng: np.random.Generator, simulator: bool = False):
     def make_swarm(swarm_rng):
         if config.get("draw_block") is not None:
             total, start = config["draw_block"]
+            if total > atlas.valid_robots.size:
+                raise ValueError(f"draw_block={[total, start]!r}: a draw of {total} robots exceeds the "
+                                 f"{atlas.valid_robots.size} valid robots of pool {config['pool']!r}")
             robots = np.sort(atlas.draw_swarm(total, swarm_rng, order="drawn")[start:start + config["n_robots"]])
         else:
             robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
@@ -219,6 +222,8 @@ def _scored_run(config, rng, simulator):
             current = g["current_speed_mm_s"].to_numpy() if simulator else objective.true_speed(
                 g["current_frequency_hz"].to_numpy(), g["current_duty_cycle"].to_numpy())
             row["mean_current_speed_mm_s"] = float(current.mean())
+            if config.get("atlas") == "v2":  # the state's speed as its trial reported it (replayed spread)
+                row["mean_current_measured_mm_s"] = float(g["current_speed_mm_s"].mean())
             row["frac_accepted"] = float(g["accepted"].astype(float).mean())  # iteration 0: 1 (the start)
         rows.append(row)
     out = pd.DataFrame(rows)

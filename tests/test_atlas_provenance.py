@@ -186,3 +186,20 @@ def test_restamp_only_when_the_inputs_are_todays(atlas_dir, monkeypatch):
     np.savez_compressed(path, **dict(d, meta=np.array(json.dumps(dict(old, inputs_digest="0" * 64)))))
     with pytest.raises(StaleAtlasError, match="cannot be restamped"):
         A.restamp_atlas("tiny")
+
+
+#: content digests of the committed atlases, computed from their files as committed before the restamp
+#: (bfe276e): a restamp or any later rewrite must leave the arrays the studies read untouched
+COMMITTED_CONTENT = {
+    "d1.0": "c0639a4be71922c946866c24cf69a44e85a4b69d08ba0b3d83a8f2357103f3fc",
+    "d2.0": "dc335cd1239cd2775dc5774942404b3d81b0de4188bec6faa82a9ef5258d136c",
+    "d0.5": "6c6006bcd84521e32973eb0f88fdef97d40032df1da110c7414b74bd2b767b97",
+    "d0.0": "5b7e6b85ed2adba54e02014a26f09b61f1d0837deb132542306cc3cff0522741",
+    "d1.0-uncal": "87c6bbc4b728ce0b06727f2bfd4b90ae967e81174205955987f2360fa50083af",
+}
+
+
+def test_committed_atlas_arrays_are_the_ones_the_studies_ran_on():
+    assert set(COMMITTED_CONTENT) == set(A.POOLS)
+    for pool, digest in COMMITTED_CONTENT.items():
+        assert A.content_digest(load_atlas(pool)) == digest, pool

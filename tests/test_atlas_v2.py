@@ -190,3 +190,37 @@ def test_committed_v2_parts_are_real_simulations(path):
                               stored_members=meta["members"])
     assert check.n_compared == 2
     check.check()
+
+
+def test_a_parameter_file_change_makes_v2_parts_stale(tiny, monkeypatch, tmp_path):
+    import hexlib.params as params
+
+    AB.build_atlas_v2("tiny", directory=tiny, robots_per_cell=2, progress=False, max_parts=1)
+    assert A.v2_status("tiny", tiny)[(0, 2)] == "ok"
+    text = params.NOMINAL_FILE.read_text()
+    changed = tmp_path / "nominal_robot.toml"
+    changed.write_text(text.replace('damping_ratio = { value = 0.03', 'damping_ratio = { value = 0.05'))
+    assert changed.read_text() != text
+    monkeypatch.setattr(params, "NOMINAL_FILE", changed)  # in the same process: no memo may hide it
+    assert A.v2_status("tiny", tiny)[(0, 2)] == "stale"
+    with pytest.raises(A.StaleAtlasError):
+        A.load_atlas_v2("tiny", tiny, partial=True)
+
+
+def test_partial_loads_refuse_a_gap(tiny):
+    AB.build_atlas_v2("tiny", directory=tiny, robots_per_cell=1, progress=False)
+    A.v2_part_path("tiny", 0, 2, tiny).unlink()
+    with pytest.raises(FileNotFoundError, match="without a gap"):
+        A.load_atlas_v2("tiny", tiny, partial=True)
+
+
+def test_non_finite_or_negative_se_is_refused(tiny):
+    AB.build_atlas_v2("tiny", directory=tiny, robots_per_cell=2, progress=False, max_parts=1)
+    path = A.v2_part_path("tiny", 0, 2, tiny)
+    arrays, meta = A.read_v2_part(path, "tiny", 0, 2)
+    for bad, match in ((np.nan, "speed_se_mm_s of valid robots are not finite"), (-1.0, "negative speed_se_mm_s")):
+        se = arrays["speed_se_mm_s"].copy()
+        se[0, 0, 0] = bad
+        A.save_v2_part(path, dict(arrays, speed_se_mm_s=se), {k: v for k, v in meta.items() if k != "content_sha256"})
+        with pytest.raises(A.AtlasError, match=match):
+            A.read_v2_part(path, "tiny", 0, 2)

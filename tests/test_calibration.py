@@ -159,3 +159,18 @@ def test_heldout_rerun_verdicts_beside_the_original():
     boosted.loc[sel, "mean_speed_mm_s"] += 5.0
     row = C.heldout_rerun_verdicts(original, boosted, proto).set_index("check").loc["cpso_minus_pso_sign"]
     assert row["rerun_verdict"] == "reproduced" and row["changed"]
+
+
+def test_heldout_rerun_is_read_only_with_todays_stamp(tmp_path, monkeypatch):
+    from hexlib import calibration as C
+
+    monkeypatch.setattr(C, "tables_dir", lambda amendment=None: tmp_path)
+    assert C.load_heldout_rerun(1) is None
+    (tmp_path / "heldout_rerun.csv").write_text("check,changed\nx,False\n")
+    with pytest.raises(C.StaleCalibrationError, match="no stamp"):
+        C.load_heldout_rerun(1)
+    (tmp_path / "heldout_rerun_digest.txt").write_text(C.heldout_rerun_stamp(1))
+    assert list(C.load_heldout_rerun(1)["check"]) == ["x"]
+    (tmp_path / "heldout_rerun_digest.txt").write_text("0" * 64 + "\n" + C.feature_stamp() + "\n")
+    with pytest.raises(C.StaleCalibrationError, match="rerun-heldout --amendment 1"):
+        C.load_heldout_rerun(1)

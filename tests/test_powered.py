@@ -31,6 +31,14 @@ def test_parts_follow_the_registration():
     blocks = sorted({(c["n_robots"], tuple(c["draw_block"])) for c in P.part_configs("size")})
     assert [b for _, (_, b) in blocks] == [0, 10, 30, 80, 180] and {t for _, (t, _) in blocks} == {380}
     assert len(P.FAMILY_TESTS) == 14
+    sim, rob = load_claims()["amendment_2"]["seeds"], load_claims()["amendment_2"]["robustness"]["data"]
+    for part, text in (("simulated_200", "4000-4019"), ("simulated_50", "4100-4119")):
+        s = P.PARTS[part].seeds
+        assert text in sim and f"{s[0]}-{s[-1]}" == text
+    assert all(f"{P.PARTS[n].seeds[0]}-{P.PARTS[n].seeds[-1]}" == "5000-5519" and "5000-5519" in rob
+               for n in P.PARTS if n.startswith("robust_"))
+    assert P.PARTS["fresh"].seeds == range(4200, 4201) and "seed 4200" in load_claims()["amendment_2"]["claims"][
+        "variability_falls_with_speed"]["data"]
     assert {p.pool for p in P.PARTS.values() if not p.name.startswith("robust_")} == {"d1.0"}
 
 
@@ -54,12 +62,23 @@ def test_run_and_load_part(tmp_path, syn_v2):
     assert P.part_status("central_50", tmp_path) == {"central_50.3000-3001": "ok", "central_50.3002-3002": "missing"}
     first = written[0].read_bytes()
     P.run_part("central_50", directory=tmp_path, cache_dir=tmp_path / "cache2", progress=False)
-    assert (tmp_path / "central_50.3000-3001.csv.gz").read_bytes() == first  # untouched, and deterministic bytes
+    assert (tmp_path / "central_50.3000-3001.csv.gz").read_bytes() == first  # an ok chunk is not run again
+    written[0].unlink()  # recomputed from scratch (another cache): the same bytes
+    P.run_part("central_50", directory=tmp_path, cache_dir=tmp_path / "cache3", progress=False)
+    assert written[0].read_bytes() == first
     t = P.load_part("central_50", tmp_path)
     assert sorted(t["seed"].unique()) == [3000, 3001, 3002] and t["label"].nunique() == 4
     c = P.central_table(t, 50)
     assert len(c) == 3 and np.all(np.isfinite(c.drop(columns="seed").to_numpy()))
     assert not np.allclose(c["pso_mm_s"], c["pso_true_mm_s"])  # the spread is replayed
+    good = (tmp_path / "central_50.3002-3002.csv.gz").read_bytes()
+    (tmp_path / "central_50.3002-3002.csv.gz").write_bytes(written[0].read_bytes())  # a table under another manifest
+    assert P.part_status("central_50", tmp_path)["central_50.3002-3002"] == "damaged"
+    with pytest.raises(StaleClaimsError, match="damaged"):
+        P.load_part("central_50", tmp_path)
+    (tmp_path / "central_50.3002-3002.csv.gz").write_bytes(good)
+    with pytest.raises(ValueError, match="max_chunks"):
+        P.run_part("central_50", directory=tmp_path, max_chunks=0)
     syn_v2.speed_mm_s[0, 0, 0] += 1.0  # other atlas content: every chunk is stale
     A._CACHE.clear()
     assert set(P.part_status("central_50", tmp_path).values()) == {"stale"}
@@ -127,3 +146,33 @@ def test_robustness_rows_use_the_central_rule_without_holm():
     assert out["root_height_sigma_mm"].iloc[0] == pytest.approx(0.05) and out["verdict"].iloc[0] == "reproduced"
     assert P.part_configs("robust_d1.0-uncal")[0]["pool"] == "d1.0-uncal"
     assert {len(P.PARTS[f"robust_{k}"].seeds) for k in A.POOL_V2_KNOBS} == {520}
+
+
+def test_family_undefined_p_counts_as_one_and_sensing_needs_all_four(monkeypatch):
+    monkeypatch.setattr(P, "N_PERMUTATIONS", 100)
+    rng = np.random.default_rng(4)
+    same = _fake_central(200, 0.0, range(10), rng)
+    same.loc[same["label"] == "cpso@200", "mean_speed_mm_s"] = same.loc[same["label"] == "pso@200", "mean_speed_mm_s"].to_numpy()
+    one = same["label"] == "cpso[one group]@200"  # the one-group control beats CPSO at 200
+    same.loc[one, "mean_speed_mm_s"] = same.loc[same["label"] == "cpso@200", "mean_speed_mm_s"].to_numpy() + 0.3
+    parts = {"central_200": same, "central_50": _fake_central(50, 1.0, range(30), rng)}
+    tab, verdicts = P.family(parts, rng=np.random.default_rng(2))
+    row = tab.set_index("test").loc["cpso_gain_fig10@200"]
+    assert row["p_raw"] == 1.0 and tab["p_raw"].notna().all()
+    k = tab["p_raw"].idxmin()  # Holm still over 14
+    assert tab.loc[k, "p_holm"] == pytest.approx(min(1.0, 14 * tab.loc[k, "p_raw"]))
+    v = verdicts.set_index("claim")["verdict"]
+    assert v["cpso_sensing_helps"] == "not reproduced"  # one of the four controls is not beaten
+    assert "cpso - cpso[random]@50: reproduced" in verdicts.set_index("claim").loc["cpso_sensing_helps", "ours"]
+
+
+def test_family_streams_are_independent_of_other_parts(monkeypatch):
+    monkeypatch.setattr(P, "N_PERMUTATIONS", 200)
+    rng = np.random.default_rng(6)
+    fresh = pd.DataFrame({"speed_mm_s": rng.normal(0, 1, 60), "variability_m": rng.normal(0, 1, 60),
+                          "feature_m": rng.normal(0, 1, 60)})
+    alone, _ = P.family({"fresh": fresh}, rng=np.random.default_rng(1))
+    with_more, _ = P.family({"fresh": fresh, "central_50": _fake_central(50, 0.2, range(5), rng)},
+                            rng=np.random.default_rng(1))
+    pick = lambda t: t.set_index("test").loc[["variability_falls_with_speed", "feature_tracks_speed"], "p_raw"]  # noqa: E731
+    pd.testing.assert_series_equal(pick(alone), pick(with_more))

@@ -41,21 +41,21 @@ def parts_table(directory=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def heldout_rerun_table(calibration_dir) -> pd.DataFrame | None:
-    """``heldout_rerun.csv`` of the calibration amendment (None, with a message, before it is run)."""
-    from pathlib import Path
+def heldout_rerun_table(amendment: int = 1) -> pd.DataFrame | None:
+    """The held-out re-run of the calibration amendment (checked against its stamp), or None with a message
+    before it is run."""
+    from ..calibration import load_heldout_rerun, tables_dir
+    from ..reproducibility import describe
 
-    path = Path(calibration_dir) / "heldout_rerun.csv"
-    if not path.exists():
-        print(f"{path.name} does not exist yet: run `python -m hexlib.calibration run rerun-heldout --amendment 1` "
-              "(~20 min on 2 cores)")
+    tab = load_heldout_rerun(amendment)
+    if tab is None:
+        print(f"heldout_rerun.csv does not exist yet: run `python -m hexlib.calibration run rerun-heldout --amendment "
+              f"{amendment}` (~20 min on 2 cores)")
         return None
-    env = Path(calibration_dir) / "heldout_rerun_environment.json"
+    env = tables_dir(amendment) / "heldout_rerun_environment.json"
     if env.exists():
-        from ..reproducibility import describe
-
         print(f"re-run in: {describe(json.loads(env.read_text()))}")
-    return pd.read_csv(path)
+    return tab
 
 
 def verdict_lines(verdicts: pd.DataFrame) -> list[str]:

@@ -134,6 +134,9 @@ class SwarmObjective(abc.ABC):
                 raise ValueError(f"rng must be given (numpy.random.Generator): {type(self).__name__} replays "
                                  "each trial's spread")
             check_generator(rng)
+            spread = np.asarray(spread, dtype=float)
+            if spread.shape != (n,) or not np.all(np.isfinite(spread) & (spread >= 0)):
+                raise ValueError(f"objective returned a trial spread that is not ({n},) finite values >= 0")
             speed = speed + spread * rng.standard_normal(n)
         noise = getattr(self, "noise_mm_s", 0.0)
         if noise > 0:
