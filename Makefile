@@ -48,7 +48,7 @@ SRC_FILES := $(sort $(shell find hexlib -type f \( -name '*.py' -o -name '*.toml
 SRC_STAMP := build/.hexlib-src.stamp
 
 # ---------------------------------------------------------------------------
-.PHONY: help venv lock verify test-unit lint reproduce publish test test-slow golden bench lab clean atlas calibration citation claims book dist
+.PHONY: help venv lock verify test-unit lint reproduce publish test test-slow golden bench lab clean atlas calibration citation claims book dist atlas-v2 amendment2
 
 help: ## Show this help
 	@echo "Usage: make <target>   (PYTHON=$(PYTHON), venv in $(VENV)/)"
@@ -200,6 +200,16 @@ calibration: $(STAMP) ## Run the pre-registered calibration (data/calibration.to
 
 claims: $(STAMP) ## Simulator-in-the-loop Fig. 10 swarms of the claims (fresh robots) -> data/claims/ (30-60 min on 2 cores, resumable)
 	$(BIN)/python -m hexlib.claims simulate
+
+# Amendment 2 of data/claims.toml: the atlas-v2 pools (parts of 100 robots, ~15-25 min each on 2 cores),
+# then its registered runs in seed chunks; both resume at the first missing part or chunk, and every
+# finished part or chunk is a file to commit
+atlas-v2: $(STAMP) ## Build the missing atlas-v2 parts (data/atlas/v2/, d1.0 first; resumable; status: python -m hexlib.atlas_build status-v2)
+	$(BIN)/python -m hexlib.atlas_build build-v2
+
+AMENDMENT2_PARTS ?= fresh central_200 central_50 sa_pso indiv size simulated_50 simulated_200
+amendment2: $(STAMP) ## Run amendment 2's registered parts (data/claims/a2/; AMENDMENT2_PARTS=...; status: python -m hexlib.powered status)
+	$(BIN)/python -m hexlib.powered run $(foreach p,$(AMENDMENT2_PARTS),--part $(p))
 
 # CITATION.cff is validated with cffconvert, which pins jsonschema < 4 (the notebook stack needs >= 4),
 # so it lives in its own small virtualenv under build/.
