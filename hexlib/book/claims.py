@@ -208,6 +208,19 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) ->
     return {"lines": lines, "counts": counts, "gain": rows, "titles": title}
 
 
+def notebook13_verdict_lines(results_dir, claims, where: str = "on 20 swarms") -> list[str]:
+    """One line per claim of ``claims``: notebook 13's verdict and estimate from ``13_claims.csv`` in
+    ``results_dir`` (what a single-swarm notebook's reading closes with), or one line saying to run it."""
+    from pathlib import Path
+
+    path = Path(results_dir) / "13_claims.csv"
+    if not path.exists():
+        return [f"Notebook 13 judges these statements {where} (run it for the verdicts)."]
+    table = pd.read_csv(path).drop_duplicates("claim").set_index("claim")
+    return [f"Notebook 13 {where}, {table.loc[c, 'paper']}: {table.loc[c, 'verdict']} ({table.loc[c, 'ours']})."
+            for c in claims if c in table.index]
+
+
 def answer_from(results_dir) -> dict | None:
     """:func:`answer_summary` of the verdict tables in ``results_dir``: ``13_claims.csv`` and, when it
     exists, ``15_verdicts.csv``; None before notebook 13 has run (one reading for README, book, dashboard)."""

@@ -3,9 +3,9 @@ run, so the text says what this run shows on any machine, and the 20-swarm verdi
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pandas as pd
+
+from .claims import notebook13_verdict_lines
 
 __all__ = ["run_aggregates", "reading_lines"]
 
@@ -55,13 +55,4 @@ def reading_lines(agg: pd.DataFrame, n_robots: int, n_iter: int, last: int, resu
         f"{int(pop.robots_final_above_start)} of {n_robots} robots end above their start; its largest frequency "
         f"step is {pop.max_freq_step_hz:.2f} Hz.",
     ]
-    path = Path(results_dir) / "13_claims.csv"
-    if path.exists():
-        claims = pd.read_csv(path).drop_duplicates("claim").set_index("claim")
-        for c in MULTI_SWARM_CLAIMS:
-            if c in claims.index:
-                r = claims.loc[c]
-                lines.append(f"Notebook 13 on 20 swarms of 50 robots, {r['paper']}: {r['verdict']} ({r['ours']}).")
-    else:
-        lines.append("Notebook 13 judges these statements on 20 swarms of 50 robots (run it for the verdicts).")
-    return lines
+    return lines + notebook13_verdict_lines(results_dir, MULTI_SWARM_CLAIMS, "on 20 swarms of 50 robots")

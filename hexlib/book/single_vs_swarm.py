@@ -4,9 +4,9 @@ the same statements over 20 swarms."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pandas as pd
+
+from .claims import notebook13_verdict_lines
 
 __all__ = ["swarm_reading", "followed_reading", "paper_reading"]
 
@@ -83,13 +83,4 @@ def paper_reading(summary: pd.DataFrame, per_robot: pd.DataFrame, results_dir) -
         f"The swarm ends up to ~30 % below SA: the ratio of the swarm means is {r:.2f}, "
         f"{'inside' if 0.65 <= r <= 1.0 else 'below' if r < 0.65 else 'above'} 0.65-1.00 (notebook 13's band).",
     ]
-    path = Path(results_dir) / "13_claims.csv"
-    if path.exists():
-        claims = pd.read_csv(path).drop_duplicates("claim").set_index("claim")
-        for c in MULTI_SWARM_CLAIMS:
-            if c in claims.index:
-                row = claims.loc[c]
-                lines.append(f"Notebook 13 on 20 swarms, {row['paper']}: {row['verdict']} ({row['ours']}).")
-    else:
-        lines.append("Notebook 13 judges these statements on 20 swarms (run it for the verdicts).")
-    return lines
+    return lines + notebook13_verdict_lines(results_dir, MULTI_SWARM_CLAIMS, "on 20 swarms")
