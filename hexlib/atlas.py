@@ -658,18 +658,19 @@ ATLAS_V2_MEMBERS = 2
 ATLAS_V2_PART = 100
 #: name -> (diversity, n_robots, seed); robot k is robot k of sample_swarm(n_robots, default_rng(seed)), drawn
 #: from the knob setting of POOL_V2_KNOBS where the pool has one. In build order: the central pool of
-#: amendment 2 (1600 robots: 200-robot swarms overlap by 1/8), its robustness rows ([amendment_2.robustness]:
-#: V0 110/115/120 V x leg root-height sigma 0/0.05 mm, and uncalibrated-v1; 400 robots each) and the
-#: diversity pools of diversity_hurts_pso (>= 400 robots; d1.0 is the level 1 pool)
+#: amendment 2 (1600 robots: 200-robot swarms overlap by 1/8), the diversity pools of diversity_hurts_pso
+#: (400 robots; d1.0 is the level 1 pool; d0.0 is one robot, as in atlas-v1), both in its family of 14
+#: tests, then the robustness rows ([amendment_2.robustness]: V0 110/115/120 V x leg root-height sigma
+#: 0/0.05 mm, and uncalibrated-v1; 400 robots each; sensitivity, no verdict in the family)
 POOLS_V2 = {
     "d1.0": (1.0, 1600, 61001),
+    "d0.0": (0.0, 1, 61000),
+    "d0.5": (0.5, 400, 62003),
+    "d2.0": (2.0, 400, 62002),
     "V110-s0.00": (1.0, 400, 63110), "V110-s0.05": (1.0, 400, 63111),
     "V115-s0.00": (1.0, 400, 63115), "V115-s0.05": (1.0, 400, 63116),
     "V120-s0.00": (1.0, 400, 63120), "V120-s0.05": (1.0, 400, 63121),
     "d1.0-uncal": (1.0, 400, 62001),
-    "d0.0": (0.0, 1, 61000),
-    "d0.5": (0.5, 400, 62003),
-    "d2.0": (2.0, 400, 62002),
 }
 #: pool -> (drive_voltage_v, root_height_sigma_m) of hexlib.params.knob_setting, or a variant name of
 #: hexlib/data/model_variants.toml; pools not listed use the default (calibrated) model

@@ -31,12 +31,24 @@ import pandas as pd
 from scipy import stats
 
 from ._validation import check_generator, check_int
-from .claims import CLAIMS_DIR, SIZES, StaleClaimsError, arm_config, holm, load_claims, seed_curves, settling_iteration, specs
+from .claims import (
+    CLAIMS_DIR,
+    DIVERSITY_POOLS,
+    SIZES,
+    StaleClaimsError,
+    arm_config,
+    holm,
+    load_claims,
+    seed_curves,
+    settling_iteration,
+    specs,
+)
 from .claimspec import arm_label
 from .statistics import paired_difference, t_interval
 
 __all__ = ["A2_DIR", "PARTS", "Part", "part_configs", "run_part", "load_part", "load_parts", "part_status",
-           "fresh_trials", "family", "central_table", "instrument_check", "robustness_table", "FAMILY_TESTS"]
+           "fresh_trials", "family", "central_table", "diversity_table", "diversity_block", "instrument_check",
+           "robustness_table", "FAMILY_TESTS"]
 
 A2_DIR = CLAIMS_DIR / "a2"
 POOL = "d1.0"
@@ -44,6 +56,9 @@ CENTRAL_ARMS = ("pso", "cpso", "cpso[random]", "cpso[one group]")
 #: the size sweep's swarms of one seed: consecutive blocks of one draw of sum(SIZES) = 380 robots
 SIZE_DRAW = int(sum(SIZES))
 FRESH = dict(n_robots=400, seed=4200)
+#: [amendment_2.interpretation] diversity: 3 groups x 8 disjoint blocks of 50 of one 400-robot draw per
+#: pool (draw seed 6100 + group); block k of group g runs with seed 6000 + 8 g + k at every level
+DIVERSITY = dict(groups=3, blocks=8, n_robots=50, draw=400, seed0=6000, draw_seed0=6100)
 N_PERMUTATIONS = 10_000
 N_BOOTSTRAP = 10_000
 
@@ -53,13 +68,13 @@ class Part:
     """One registered run: a builder of its study configurations, its seeds and its chunk size."""
 
     name: str
-    kind: str                   # "central", "sa_pso", "indiv", "size" or "fresh"
+    kind: str                   # "central", "sa_pso", "indiv", "size", "diversity", "robust", "simulated", "fresh"
     seeds: range
     n_robots: int = 50
     trial_spread: bool = True
     chunk: int = 0              # seeds per file (0: one file)
     what: str = field(default="", compare=False)
-    pool: str = POOL            # the atlas-v2 pool the swarms are drawn from
+    pool: str = POOL            # the atlas-v2 pool the swarms are drawn from ("diversity": one per level)
 
 
 def _parts() -> dict[str, Part]:
@@ -72,10 +87,14 @@ def _parts() -> dict[str, Part]:
         "indiv": Part("indiv", "indiv", range(200, 220), 50,
                       what="individual_below_coordinated (200-219) and population_slight_gain (200-209)"),
         "size": Part("size", "size", range(400, 420), what="more_robots_fewer_iterations (5 disjoint swarms per seed)"),
+        "diversity": Part("diversity", "diversity", range(DIVERSITY["seed0"], DIVERSITY["seed0"]
+                                                          + DIVERSITY["groups"] * DIVERSITY["blocks"]),
+                          DIVERSITY["n_robots"], pool="diversity",
+                          what="diversity_hurts_pso (PSO on 24 swarms of 50 per diversity level, 8 disjoint per draw)"),
     }
     for p in list(out.values()):
         out[p.name + "_nospread"] = Part(p.name + "_nospread", p.kind, p.seeds, p.n_robots, False, p.chunk,
-                                         f"{p.what}: sensitivity without the replayed spread")
+                                         f"{p.what}: sensitivity without the replayed spread", p.pool)
     # [amendment_2.robustness]: the central test at 50 robots (PSO, CPSO) on each knob variant's pool
     from .atlas import POOL_V2_KNOBS
 
@@ -101,9 +120,27 @@ def _part(name: str) -> Part:
     return PARTS[name]
 
 
-def part_configs(name: str) -> list[dict]:
-    """The study configurations of a part (labels from :func:`hexlib.claimspec.arm_label`)."""
+def diversity_block(seed: int) -> tuple[int, int]:
+    """(group, block) of a seed of the diversity part ([amendment_2.interpretation] diversity)."""
+    seeds = PARTS["diversity"].seeds
+    if seed not in seeds:
+        raise ValueError(f"seed={seed!r}: the diversity part's seeds are {seeds[0]}-{seeds[-1]}")
+    return divmod(seed - DIVERSITY["seed0"], DIVERSITY["blocks"])
+
+
+def part_configs(name: str, seed: int | None = None) -> list[dict]:
+    """The study configurations of a part (labels from :func:`hexlib.claimspec.arm_label`). The diversity
+    parts' configurations depend on the seed (its block of the group's draw): ``seed`` picks them, None
+    lists those of every seed in order."""
     p = _part(name)
+    if p.kind == "diversity":
+        out = []
+        for s in (p.seeds if seed is None else [seed]):
+            g, k = diversity_block(s)
+            block = [DIVERSITY["draw"], k * DIVERSITY["n_robots"], DIVERSITY["draw_seed0"] + g]
+            out += [arm_config("pso", p.n_robots, arm_label("pso", f"d{d:g}"), n_iter=50, pool=pool, atlas="v2",
+                               trial_spread=p.trial_spread, draw_block=block) for d, pool in DIVERSITY_POOLS.items()]
+        return out
     v2 = dict(pool=p.pool, atlas="v2", trial_spread=p.trial_spread)
     if p.kind == "robust":
         return [arm_config(a, p.n_robots, arm_label(a, p.n_robots), n_iter=50, w_group=0.8, **v2) for a in ("pso", "cpso")]
@@ -144,7 +181,10 @@ def _digest(p: Part, seeds: range) -> str:
         configs = [FRESH] if p.kind == "fresh" else simulator_configs(p.n_robots, 50)
         basis = [simulator_digest(configs, list(seeds)), feature_stamp()]
     else:
-        configs = [study_config(**c) for c in part_configs(p.name)]
+        if p.kind == "diversity":
+            configs = [study_config(**c) for s in seeds for c in part_configs(p.name, s)]
+        else:
+            configs = [study_config(**c) for c in part_configs(p.name)]
         basis = [configs, list(seeds), study_version(configs)]
     return hashlib.sha256(json.dumps(basis, sort_keys=True, default=str).encode()).hexdigest()
 
@@ -168,7 +208,7 @@ def part_status(name: str, directory=None) -> dict[str, str]:
     return out
 
 
-_KEEP = ("label", "algorithm", "n_robots", "seed", "iteration", "mean_speed_mm_s", "mean_true_speed_mm_s",
+_KEEP = ("label", "algorithm", "pool", "n_robots", "seed", "iteration", "mean_speed_mm_s", "mean_true_speed_mm_s",
          "mean_deployed_mm_s", "frac_oracle", "mean_current_speed_mm_s", "mean_current_measured_mm_s", "n_groups")
 
 
@@ -220,7 +260,11 @@ def run_part(name: str, *, directory=None, cache_dir=None, n_jobs: int = 1, prog
             table = run_simulator(list(seeds), simulator_configs(p.n_robots, 50), cache_dir=cache, progress=progress)
         else:
             cache = Path(cache_dir or CLAIMS_DIR / "cache" / "a2") / p.name
-            table = run_study(part_configs(name), list(seeds), n_jobs=n_jobs, cache_dir=cache, progress=progress)
+            if p.kind == "diversity":  # each seed its own block: its four configurations, that seed alone
+                table = pd.concat([run_study(part_configs(name, s), [s], n_jobs=n_jobs, cache_dir=cache,
+                                             progress=progress) for s in seeds], ignore_index=True)
+            else:
+                table = run_study(part_configs(name), list(seeds), n_jobs=n_jobs, cache_dir=cache, progress=progress)
             table = table[[c for c in _KEEP if c in table.columns]]
         if _digest(p, seeds) != digest:
             raise StaleClaimsError(f"part {p.name} chunk {stem}: its inputs changed while it ran (atlas, model or "
@@ -271,7 +315,7 @@ FAMILY_TESTS = (
     ("pso_vs_sa", "pso_vs_sa", "sa_pso"),
     ("population_slight_gain", "population_slight_gain", "indiv"),
     ("more_robots_fewer_iterations", "more_robots_fewer_iterations", "size"),
-    ("diversity_hurts_pso", "diversity_hurts_pso", None),
+    ("diversity_hurts_pso", "diversity_hurts_pso", "diversity"),
     ("individual_below_coordinated", "individual_below_coordinated", "indiv"),
     ("variability_falls_with_speed", "variability_falls_with_speed", "fresh"),
     ("feature_tracks_speed", "feature_tracks_speed", "fresh"),
@@ -358,6 +402,21 @@ def _spearman_perm(x, y, alternative, rng):
     return float(res.statistic), float(res.pvalue)
 
 
+def _spearman_within_seeds(sdf, label, value, rng):
+    """Spearman(label, value) over the rows of ``sdf`` and its one-sided p (rho this low or lower) from
+    permuting the labels among the rows of each seed (:data:`N_PERMUTATIONS`)."""
+    rho = float(stats.spearmanr(sdf[label], sdf[value]).statistic)
+    groups = list(sdf.groupby("seed").indices.values())
+    lab, val = sdf[label].to_numpy(), sdf[value].to_numpy()
+    count = 0
+    for _ in range(N_PERMUTATIONS):
+        perm = lab.copy()
+        for pos in groups:
+            perm[pos] = rng.permutation(lab[pos])
+        count += stats.spearmanr(perm, val).statistic <= rho
+    return rho, (count + 1) / (N_PERMUTATIONS + 1)
+
+
 def _size_permutation(table, rng):
     """Spearman(n, settling) over the size sweep's PSO swarms, p from permuting size labels within seeds."""
     rows = []
@@ -365,18 +424,22 @@ def _size_permutation(table, rng):
         cur = seed_curves(table, arm_label("pso", n))
         rows += [(n, s, settling_iteration(cur[s].to_numpy()), float(cur[s].iloc[-1])) for s in cur.columns]
     sdf = pd.DataFrame(rows, columns=["n", "seed", "settling", "final"]).sort_values(["seed", "n"], ignore_index=True)
-    rho = float(stats.spearmanr(sdf["n"], sdf["settling"]).statistic)
-    groups = list(sdf.groupby("seed").indices.values())
-    n_lab, settle = sdf["n"].to_numpy(), sdf["settling"].to_numpy()
-    count = 0
-    for _ in range(N_PERMUTATIONS):
-        perm = n_lab.copy()
-        for pos in groups:
-            perm[pos] = rng.permutation(n_lab[pos])
-        count += stats.spearmanr(perm, settle).statistic <= rho
-    p = (count + 1) / (N_PERMUTATIONS + 1)
+    rho, p = _spearman_within_seeds(sdf, "n", "settling", rng)
     f50, f200 = sdf[sdf.n == 50]["final"].mean(), sdf[sdf.n == 200]["final"].mean()
     return rho, p, float(abs(f50 - f200) / abs(f200)), sdf
+
+
+def diversity_table(table: pd.DataFrame) -> pd.DataFrame:
+    """Per swarm of the diversity part: seed, group, diversity and frac_oracle at iteration 49."""
+    rows = []
+    for d in DIVERSITY_POOLS:
+        score = _per_seed(table, arm_label("pso", f"d{d:g}"), LAST, "frac_oracle")
+        rows += [(int(s), divmod(int(s) - DIVERSITY["seed0"], DIVERSITY["blocks"])[0], d, float(v)) for s, v in score.items()]
+    if not rows:
+        raise ValueError(f"diversity_table: no PSO rows of levels {list(DIVERSITY_POOLS)} at iteration {LAST}; labels "
+                         f"present: {sorted(set(table['label']))}")
+    return pd.DataFrame(rows, columns=["seed", "group", "diversity", "frac_oracle"]).sort_values(
+        ["seed", "diversity"], ignore_index=True)
 
 
 def _bootstrap_median(x, rng):
@@ -452,6 +515,13 @@ def family(parts: dict, *, rng: np.random.Generator, claims: dict | None = None)
             extra[test] = close
             add(test, claim, part, rho, math.nan, math.nan, p, len(sdf),
                 f"Spearman(n, settling) {rho:+.3f} (permutation p {p:.3g}); final 50 vs 200 differ by {100 * close:.1f} %")
+        elif claim == "diversity_hurts_pso":
+            ddf = diversity_table(parts[part])
+            rho, p = _spearman_within_seeds(ddf, "diversity", "frac_oracle", streams[test])
+            means = ddf.groupby("diversity")["frac_oracle"].mean()
+            add(test, claim, part, rho, math.nan, math.nan, p, len(ddf),
+                f"Spearman(diversity, deployed / oracle) {rho:+.3f} (within-seed permutation p {p:.3g}) over "
+                f"{len(ddf)} swarms; means " + ", ".join(f"d{d:g} {m:.3f}" for d, m in means.items()))
         elif claim in ("variability_falls_with_speed", "feature_tracks_speed"):
             t = parts[part]
             col, alt = ("variability_m", "less") if claim == "variability_falls_with_speed" else ("feature_m", "greater")
@@ -497,7 +567,13 @@ def _verdicts(tab, extra, parts, sp, margin, alpha, rng):
     v = (sp["more_robots_fewer_iterations"].rule.verdict(r.estimate, p_holm=r.p_holm, close=extra[r.test])
          if r.judged else "not judged")
     put("more_robots_fewer_iterations", "10-200", v, r.ours, r.estimate, p_holm=r.p_holm)
-    put("diversity_hurts_pso", 50, "not judged", "its diversity pools of >= 400 robots (atlas-v2) are not built")
+    r = row["diversity_hurts_pso"]
+    if r.judged:
+        put("diversity_hurts_pso", 50, sp["diversity_hurts_pso"].rule.verdict(r.estimate, p_holm=r.p_holm), r.ours,
+            r.estimate, p_holm=r.p_holm)
+    else:
+        put("diversity_hurts_pso", 50, "not judged", "the diversity part is missing: its atlas-v2 pools d0.0, d0.5 "
+            "and d2.0 (400 robots each) and d1.0 (1600) must be built first")
     r = row["individual_below_coordinated"]
     v = ("reproduced" if r.p_holm < alpha else "contradicted" if r.ci_hi < 0 else "not shown") if r.judged else "not judged"
     put("individual_below_coordinated", 50, v, r.ours, r.estimate, r.ci_lo, r.ci_hi, r.p_holm)

@@ -75,7 +75,10 @@ _DEFAULTS = dict(
 #: (:class:`hexlib.atlas.AtlasObjective`; atlas-v2 only)
 #: ``draw_block`` [total, start]: the swarm is the ``n_robots`` robots at positions start.. of one draw
 #: of ``total`` pool robots without replacement (the seed fixes the draw), so swarms of one seed with
-#: disjoint blocks share no robot (the size sweep of amendment 2)
+#: disjoint blocks share no robot (the size sweep of amendment 2); [total, start, draw_seed]: the draw
+#: is made by ``default_rng(draw_seed)`` instead, so swarms of *different* seeds (own starts and
+#: streams) can be disjoint blocks of one draw (the diversity swarms of amendment 2). A pool of one
+#: robot (diversity 0) gives ``total`` copies of it, as :meth:`hexlib.atlas.Atlas.draw_swarm` does.
 _OPTIONAL = dict(atlas="v1", trial_spread=False, draw_block=None)
 
 
@@ -94,15 +97,17 @@ def study_config(**kw) -> dict:
         raise ValueError("trial_spread=True needs atlas='v2' (the atlas-v1 pools store no per-node SE)")
     if "draw_block" in kw:
         block = kw["draw_block"]
-        if (not isinstance(block, (list, tuple)) or len(block) != 2
+        if (not isinstance(block, (list, tuple)) or len(block) not in (2, 3)
                 or not all(isinstance(v, int) and not isinstance(v, bool) for v in block)):
-            raise ValueError(f"draw_block must be [total, start] (two integers), got {block!r}")
-        total, start = block
+            raise ValueError(f"draw_block must be [total, start] or [total, start, draw_seed] (integers), got {block!r}")
+        total, start = block[:2]
         n = kw.get("n_robots", _DEFAULTS["n_robots"])
         if not (isinstance(n, int) and 0 <= start and start + n <= total):
             raise ValueError(f"draw_block={list(block)!r} with n_robots={n!r}: needs 0 <= start and start + n_robots "
                              f"<= total")
-        kw["draw_block"] = [int(total), int(start)]
+        if len(block) == 3 and block[2] < 0:
+            raise ValueError(f"draw_block={list(block)!r}: draw_seed must be >= 0, got {block[2]}")
+        kw["draw_block"] = [int(v) for v in block]
     c = dict(_DEFAULTS, **kw)
     check_choice(c["algorithm"], "algorithm", ALGORITHMS)
     check_choice(c["sensing"], "sensing", tuple(SENSING))
@@ -172,11 +177,13 @@ def run_detail(config: dict, rng: np.random.Generator, simulator: bool = False):
 
     def make_swarm(swarm_rng):
         if config.get("draw_block") is not None:
-            total, start = config["draw_block"]
-            if total > atlas.valid_robots.size:
-                raise ValueError(f"draw_block={[total, start]!r}: a draw of {total} robots exceeds the "
+            block = config["draw_block"]
+            total, start = block[:2]
+            if total > atlas.valid_robots.size > 1:
+                raise ValueError(f"draw_block={block!r}: a draw of {total} robots exceeds the "
                                  f"{atlas.valid_robots.size} valid robots of pool {config['pool']!r}")
-            robots = np.sort(atlas.draw_swarm(total, swarm_rng, order="drawn")[start:start + config["n_robots"]])
+            draw_rng = swarm_rng if len(block) == 2 else np.random.default_rng(block[2])
+            robots = np.sort(atlas.draw_swarm(total, draw_rng, order="drawn")[start:start + config["n_robots"]])
         else:
             robots = atlas.draw_swarm(config["n_robots"], swarm_rng)
         if simulator:

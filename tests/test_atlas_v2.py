@@ -148,9 +148,39 @@ def test_draw_block_swarms_of_one_seed_are_disjoint(monkeypatch):
     assert not set(swarms[0]) & set(swarms[1]) and len(set(swarms[0]) | set(swarms[1])) == 6
     with pytest.raises(ValueError, match="start \\+ n_robots"):
         studies.study_config(n_robots=5, draw_block=[6, 2])
-    with pytest.raises(ValueError, match="two integers"):
+    with pytest.raises(ValueError, match="integers"):
         studies.study_config(draw_block=[6.0, 0])
     assert studies.study_config(draw_block=None) == studies.study_config()
+
+
+def test_draw_block_with_a_draw_seed_shares_the_draw_across_seeds(monkeypatch):
+    """[total, start, draw_seed]: cells of different seeds (own starts and streams) draw their blocks from
+    one draw, so they can be disjoint; a one-robot pool gives copies of its robot."""
+    from hexlib import studies
+
+    syn = _syn_v2(4)
+    monkeypatch.setattr(A, "load_atlas_v2", lambda pool, directory=None, partial=False: syn)
+
+    def cell(start, seed, atlas=syn):
+        cfg = dict(algorithm="pso", n_robots=3, n_iter=2, atlas="v2", draw_block=[6, start, 77])
+        res, _, robots, _ = studies.run_detail(cfg, np.random.default_rng(seed))
+        return robots, res.initial_positions()
+
+    (r0, x0), (r1, _), (r0b, x0b) = cell(0, 1), cell(3, 2), cell(0, 5)
+    assert not set(r0) & set(r1) and len(set(r0) | set(r1)) == 6  # disjoint blocks of one draw
+    assert np.array_equal(r0, r0b) and not np.allclose(x0, x0b)  # same block, another start
+    other = studies.run_detail(dict(algorithm="pso", n_robots=3, n_iter=2, atlas="v2", draw_block=[6, 0, 78]),
+                               np.random.default_rng(1))[2]
+    assert not np.array_equal(r0, other)  # the draw seed, not the cell's seed, fixes the draw
+    one = A.Atlas(**{**syn.__dict__, "speed_mm_s": syn.speed_mm_s[:1], "speed_se_mm_s": syn.speed_se_mm_s[:1],
+                     "channels": syn.channels[:1], "valid": syn.valid[:1], "hidden": syn.hidden[:1]})
+    monkeypatch.setattr(A, "load_atlas_v2", lambda pool, directory=None, partial=False: one)
+    assert list(studies.run_detail(dict(algorithm="pso", n_robots=3, n_iter=2, atlas="v2", draw_block=[6, 3, 77]),
+                                   np.random.default_rng(1))[2]) == [0, 0, 0]
+    with pytest.raises(ValueError, match="draw_seed must be >= 0"):
+        studies.study_config(n_robots=3, draw_block=[6, 0, -1])
+    with pytest.raises(ValueError, match="integers"):
+        studies.study_config(n_robots=3, draw_block=[6, 0, 1, 2])
 
 
 def test_registered_v2_pools_and_their_knobs():

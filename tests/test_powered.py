@@ -26,7 +26,8 @@ def test_parts_follow_the_registration():
     assert "seeds 200-219" in load_claims()["amendment_2"]["claims"]["individual_below_coordinated"]["data"]
     for name, p in P.PARTS.items():
         for c in P.part_configs(name):
-            assert c["atlas"] == "v2" and c["trial_spread"] is p.trial_spread and c["pool"] == p.pool
+            assert c["atlas"] == "v2" and c["trial_spread"] is p.trial_spread
+            assert c["pool"] == p.pool or p.kind == "diversity" and c["pool"] in ("d0.0", "d0.5", "d1.0", "d2.0")
     # the size sweep: the five swarms of a seed are consecutive disjoint blocks of one draw of 380
     blocks = sorted({(c["n_robots"], tuple(c["draw_block"])) for c in P.part_configs("size")})
     assert [b for _, (_, b) in blocks] == [0, 10, 30, 80, 180] and {t for _, (t, _) in blocks} == {380}
@@ -39,7 +40,20 @@ def test_parts_follow_the_registration():
                for n in P.PARTS if n.startswith("robust_"))
     assert P.PARTS["fresh"].seeds == range(4200, 4201) and "seed 4200" in load_claims()["amendment_2"]["claims"][
         "variability_falls_with_speed"]["data"]
-    assert {p.pool for p in P.PARTS.values() if not p.name.startswith("robust_")} == {"d1.0"}
+    assert {p.pool for p in P.PARTS.values() if not p.name.startswith(("robust_", "diversity"))} == {"d1.0"}
+    # [amendment_2.interpretation] diversity: 24 seeds 6000-6023; block k of group g of one 400 draw per pool
+    interp_div = a2["interpretation"]["diversity"]
+    d = P.PARTS["diversity"].seeds
+    assert (d[0], d[-1]) == (6000, 6023) and "6000 + 8 g + k" in interp_div and "6100 + g" in interp_div
+    by_seed = {s: P.part_configs("diversity", s) for s in d}
+    assert all([c["pool"] for c in cs] == ["d0.0", "d0.5", "d1.0", "d2.0"] for cs in by_seed.values())
+    blocks = {s: {tuple(c["draw_block"]) for c in cs} for s, cs in by_seed.items()}
+    assert all(len(b) == 1 for b in blocks.values())
+    for g in range(3):  # the 8 seeds of a group: disjoint consecutive blocks of one draw
+        assert sorted(next(iter(blocks[6000 + 8 * g + k])) for k in range(8)) == [(400, 50 * k, 6100 + g) for k in range(8)]
+    assert P.part_configs("diversity_nospread", 6005)[0]["trial_spread"] is False
+    with pytest.raises(ValueError, match="6000-6023"):
+        P.part_configs("diversity", 5999)
 
 
 @pytest.fixture
@@ -176,3 +190,36 @@ def test_family_streams_are_independent_of_other_parts(monkeypatch):
                             rng=np.random.default_rng(1))
     pick = lambda t: t.set_index("test").loc[["variability_falls_with_speed", "feature_tracks_speed"], "p_raw"]  # noqa: E731
     pd.testing.assert_series_equal(pick(alone), pick(with_more))
+
+
+def _fake_diversity(slope, rng):
+    rows = []
+    for s in range(6000, 6024):
+        base = rng.normal(0.85, 0.03)
+        for d in (0.0, 0.5, 1.0, 2.0):
+            rows.append(dict(label=f"pso@d{d:g}", seed=s, iteration=49, frac_oracle=base + slope * d + rng.normal(0, 0.01)))
+    return pd.DataFrame(rows)
+
+
+def test_diversity_test_permutes_labels_within_seeds(monkeypatch):
+    monkeypatch.setattr(P, "N_PERMUTATIONS", 300)
+    rng = np.random.default_rng(8)
+    ddf = P.diversity_table(_fake_diversity(-0.02, rng))
+    assert len(ddf) == 96 and list(ddf.groupby("group").size()) == [32, 32, 32]
+    tab, verdicts = P.family({"diversity": _fake_diversity(-0.02, rng)}, rng=np.random.default_rng(1))
+    row = tab.set_index("test").loc["diversity_hurts_pso"]
+    assert row["judged"] and row["estimate"] < -0.2 and row["p_raw"] == pytest.approx(1 / 301)
+    v = verdicts.set_index("claim")["verdict"]
+    assert v["diversity_hurts_pso"] == "reproduced"
+    _, up = P.family({"diversity": _fake_diversity(+0.02, rng)}, rng=np.random.default_rng(1))
+    assert up.set_index("claim").loc["diversity_hurts_pso", "verdict"] == "contradicted"
+    # the seed effect is large and shared by a seed's four swarms: a permutation within seeds still
+    # sees a weak trend that a pooled test would drown
+    weak = _fake_diversity(-0.008, rng)
+    t, _ = P.family({"diversity": weak}, rng=np.random.default_rng(1))
+    p_within = t.set_index("test").loc["diversity_hurts_pso", "p_raw"]
+    dd = P.diversity_table(weak)
+    _, p_pooled = P._spearman_perm(dd["diversity"], dd["frac_oracle"], "less", np.random.default_rng(1))
+    assert p_within < 0.01 < p_pooled
+    with pytest.raises(ValueError, match="no PSO rows"):
+        P.diversity_table(weak.assign(label="pso@50"))
