@@ -223,3 +223,19 @@ def test_diversity_test_permutes_labels_within_seeds(monkeypatch):
     assert p_within < 0.01 < p_pooled
     with pytest.raises(ValueError, match="no PSO rows"):
         P.diversity_table(weak.assign(label="pso@50"))
+
+
+def test_level_table_reads_each_instrument_present():
+    from hexlib.book.powered_report import level_table
+
+    rng = np.random.default_rng(2)
+    tab = _fake_central(50, 0.3, range(6), rng)
+    sim = tab[tab["label"].isin(["pso@50", "cpso@50"])].assign(label=lambda t: t["label"] + " simulator")
+    out = level_table({"central_50": tab, "simulated_50": sim})
+    assert set(out["instrument"]) == {"simulator, fresh robots", "tabulated, spread replayed"}
+    assert len(out) == 8 and (out["swarms"] == 6).all()
+    row = out[(out["instrument"] == "tabulated, spread replayed") & (out["arm"] == "cpso") & (out["iteration"] == 49)]
+    want = tab[(tab["label"] == "cpso@50") & (tab["iteration"] == 49)]["mean_speed_mm_s"]
+    assert row["mean_mm_s"].iloc[0] == pytest.approx(want.mean())
+    assert row["se_mm_s"].iloc[0] == pytest.approx(want.std(ddof=1) / np.sqrt(6))
+    assert level_table({}).empty

@@ -10,7 +10,7 @@ import pandas as pd
 
 from .. import powered as P
 
-__all__ = ["registration_lines", "parts_table", "heldout_rerun_table", "central_figure", "verdict_lines"]
+__all__ = ["registration_lines", "parts_table", "heldout_rerun_table", "central_figure", "verdict_lines", "level_table"]
 
 
 def registration_lines(claims: dict) -> list[str]:
@@ -90,3 +90,29 @@ def central_figure(parts: dict, margin_mm_s: float, effect_mm_s: float):
         ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     return fig
+
+
+def level_table(parts: dict, iterations=(10, 49)) -> pd.DataFrame:
+    """The swarm-mean measured speed of PSO and CPSO (mean over swarms, its SE and the number of swarms) at
+    ``iterations``, per instrument whose part exists: the simulator on fresh robots, the tabulated pool
+    with the replayed single-trial spread and without it. Issue question: does the replayed spread bring
+    the tabulated swarms to the simulated ones' level?"""
+    from ..claimspec import arm_label
+
+    sources = [("simulated_{n}", "simulator, fresh robots", " simulator"), ("central_{n}", "tabulated, spread replayed", ""),
+               ("central_{n}_nospread", "tabulated, no spread", "")]
+    rows = []
+    for n in (200, 50):
+        for part, what, tag in sources:
+            t = parts.get(part.format(n=n))
+            if t is None:
+                continue
+            for arm in ("pso", "cpso"):
+                for it in iterations:
+                    v = t[(t["label"] == arm_label(arm, n, tag)) & (t["iteration"] == it)]["mean_speed_mm_s"]
+                    if v.empty:
+                        continue
+                    rows.append(dict(n_robots=n, instrument=what, arm=arm, iteration=it, mean_mm_s=float(v.mean()),
+                                     se_mm_s=float(v.std(ddof=1) / len(v) ** 0.5) if len(v) > 1 else float("nan"),
+                                     swarms=len(v)))
+    return pd.DataFrame(rows)
