@@ -110,3 +110,28 @@ def test_the_powered_verdict_answers_once_judged():
     assert line.startswith("Does CPSO beat PSO? Amendment 2's powered test (notebook 15): contradicted at 200 robots")
     assert "equivalent at 50 robots" in line and "not judged" not in line
     assert answer_summary(claims)["lines"][2] == answer_summary(claims, None)["lines"][2]
+
+
+def test_notebook02_readings_follow_the_numbers():
+    """The prose of notebook 02 is generated: directions and verdict words come from the run's numbers."""
+    import pandas as pd
+
+    from hexlib.book.sensing_study import _arc, variability_lines
+
+    assert _arc([0, 340, 320, 300, 20]) == "300-20 deg" and _arc([10, 30, 20]) == "10-30 deg"
+    classes = ["slow", "medium", "fast"]
+    vbc = pd.DataFrame([dict(quantity=q, speed_class=c, median=m) for q in ("variability_z_um", "rel_variability_z")
+                        for c, m in zip(classes, (1.0, 2.0, 3.0))])
+
+    def corr(rho_abs, rho_rel, p_abs, p_rel=None):
+        p_rel = p_abs if p_rel is None else p_rel
+        return pd.DataFrame([dict(trials=t, quantity=q, n=400, spearman_rho=r, p_value=p)
+                             for t in ("all trials", "initial trial", "good trial")
+                             for q, r, p in (("variability_z_um", rho_abs, p_abs), ("rel_variability_z", rho_rel, p_rel))])
+
+    up = variability_lines(vbc, corr(0.5, 0.3, 1e-6), 100, 0.1, 0.4)
+    assert "rises with speed" in up[0] and up[-1].startswith("This run contradicts")
+    down = variability_lines(vbc, corr(-0.5, -0.3, 1e-6), 100, 0.9, 0.6)
+    assert "falls with speed" in down[0] and down[-1].startswith("This run agrees")
+    mixed = variability_lines(vbc, corr(0.5, -0.01, 1e-6, 0.6), 100, 0.5, 0.5)
+    assert "against it in absolute and inconclusive in relative" in mixed[-1]

@@ -208,6 +208,19 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) ->
     return {"lines": lines, "counts": counts, "gain": rows, "titles": title}
 
 
+def amendment2_verdict_lines(results_dir, claims) -> list[str]:
+    """One line per claim of ``claims``: amendment 2's verdict (notebook 15, ``15_verdicts.csv`` in
+    ``results_dir``) with its estimate, or one line saying to run notebook 15."""
+    from pathlib import Path
+
+    path = Path(results_dir) / "15_verdicts.csv"
+    if not path.exists():
+        return ["Notebook 15 judges these statements with the registered runs of amendment 2 (run it for the verdicts)."]
+    table = pd.read_csv(path).drop_duplicates("claim").set_index("claim")
+    return [f"Notebook 15 (amendment 2), {c} on {table.loc[c, 'size']} independent units: {table.loc[c, 'verdict']} "
+            f"({table.loc[c, 'ours']})." for c in claims if c in table.index]
+
+
 def notebook13_verdict_lines(results_dir, claims, where: str = "on 20 swarms") -> list[str]:
     """One line per claim of ``claims``: notebook 13's verdict and estimate from ``13_claims.csv`` in
     ``results_dir`` (what a single-swarm notebook's reading closes with), or one line saying to run it."""
