@@ -135,3 +135,22 @@ def test_notebook02_readings_follow_the_numbers():
     assert "falls with speed" in down[0] and down[-1].startswith("This run agrees")
     mixed = variability_lines(vbc, corr(0.5, -0.01, 1e-6, 0.6), 100, 0.5, 0.5)
     assert "against it in absolute and inconclusive in relative" in mixed[-1]
+
+
+def test_notebook01_members_reading_follows_the_table():
+    import pandas as pd
+
+    from hexlib.book.landscape_study import members_lines
+
+    summary = pd.DataFrame(dict(robot=["nominal", "r0", "r1", "nominal"], grid=["c", "c", "c", "fine"],
+                                f_V_hz=[250.0, 245.0, 255.0, 250.0], f_H_hz=[800.0, 792.0, 816.0, 800.0],
+                                best_frequency_hz=[200.0, 200.0, 350.0, 825.0], best_duty_cycle=[0.4, 0.4, 0.5, 0.6],
+                                best_speed_mm_s=[16.0, 5.0, 7.0, 17.0], median_speed_mm_s=[2.0, 1.0, 0.5, 2.1],
+                                local_maxima=[9, 8, 11, 19], frac_freq_steps_over_rel_change=[0.3, 0.2, 0.4, 0.2],
+                                mean_share_at_others_optima=[0.5, 0.6, 0.9, float("nan")]))
+    cross = pd.DataFrame([[16.0, 16.0, 2.0], [5.0, 5.0, 3.0], [6.0, 6.0, 7.0]])
+    lines = members_lines(summary, cross, (250.0, 800.0))
+    assert "span 150 Hz and 0.1 in duty cycle, from 200 to 350 Hz" in lines[0]
+    assert "-2.0 % to +2.0 %" in lines[1]
+    assert "the worst pair: nominal at r1's optimum keeps 2.00 of 16.00 mm/s (12 %)" in lines[2]
+    assert "8-11" in lines[3] and "20-40 %" in lines[3]

@@ -10,7 +10,8 @@ import pandas as pd
 from .. import walking_speed
 from ..landscape import best_on_grid, count_local_maxima, neighbour_changes
 
-__all__ = ["PerturbationTest", "perturbation_test", "perturbation_summary", "grid_summary", "cross_evaluation"]
+__all__ = ["PerturbationTest", "perturbation_test", "perturbation_summary", "grid_summary", "cross_evaluation",
+           "members_lines"]
 
 
 @dataclass
@@ -113,3 +114,39 @@ def grid_summary(land: pd.DataFrame, robot: int, *, label: str, grid: str, modes
         "frac_duty_steps_over_rel_change": float((nbk.loc[nbk.direction == "duty", "rel_change"] > rel_change).mean()),
         "mean_share_at_others_optima": share,
     }
+
+
+def members_lines(summary: pd.DataFrame, cross: pd.DataFrame, nominal_modes_hz: tuple[float, float]) -> list[str]:
+    """Section (c)'s reading, generated from the run: where each robot of the coarse grid peaks, how far
+    apart the optima and the resonances are, and what a shared setting costs (``summary`` rows of the
+    coarse grid first, as notebook 01 builds them; ``cross`` from :func:`cross_evaluation`)."""
+    rows = summary[summary["grid"] == summary["grid"].iloc[0]].reset_index(drop=True)
+    members = rows.iloc[1:]
+    fv0, fh0 = nominal_modes_hz
+    span_f = rows["best_frequency_hz"].max() - rows["best_frequency_hz"].min()
+    span_d = rows["best_duty_cycle"].max() - rows["best_duty_cycle"].min()
+    rel = np.r_[members["f_V_hz"] / fv0 - 1, members["f_H_hz"] / fh0 - 1] * 100
+    lines = [
+        "Coarse-grid optima: " + "; ".join(f"{r.robot} {r.best_frequency_hz:.0f} Hz / D = {r.best_duty_cycle:.1f} "
+                                           f"({r.best_speed_mm_s:.2f} mm/s)" for r in rows.itertuples())
+        + f". They span {span_f:.0f} Hz and {span_d:.1f} in duty cycle, from {rows['best_frequency_hz'].min():.0f} to "
+        f"{rows['best_frequency_hz'].max():.0f} Hz.",
+        f"The members' mean leg resonances lie within {rel.min():+.1f} % to {rel.max():+.1f} % of nominal (f_V "
+        f"{members['f_V_hz'].min():.0f}-{members['f_V_hz'].max():.0f} Hz, f_H {members['f_H_hz'].min():.0f}-"
+        f"{members['f_H_hz'].max():.0f} Hz); their best speeds are {members['best_speed_mm_s'].min():.1f}-"
+        f"{members['best_speed_mm_s'].max():.1f} mm/s (median speeds {members['median_speed_mm_s'].min():.1f}-"
+        f"{members['median_speed_mm_s'].max():.1f}) against the nominal robot's {rows['best_speed_mm_s'].iloc[0]:.2f}.",
+    ]
+    n = cross.shape[0]
+    keep = cross.to_numpy() / np.diag(cross.to_numpy())[:, None]
+    off = ~np.eye(n, dtype=bool)
+    i, j = np.unravel_index(np.where(off, keep, np.inf).argmin(), keep.shape)
+    lines.append("Run at another robot's optimum, a robot keeps on average "
+                 + ", ".join(f"{100 * r.mean_share_at_others_optima:.0f} % ({r.robot})" for r in rows.itertuples())
+                 + f" of its own best speed; the worst pair: {rows['robot'].iloc[i]} at {rows['robot'].iloc[j]}'s optimum "
+                 f"keeps {cross.iloc[i, j]:.2f} of {cross.iloc[i, i]:.2f} mm/s ({100 * keep[i, j]:.0f} %).")
+    lines.append(f"Local maxima of the members' coarse landscapes: {members['local_maxima'].min()}-"
+                 f"{members['local_maxima'].max()}; frequency steps changing the speed by more than half: "
+                 f"{100 * members['frac_freq_steps_over_rel_change'].min():.0f}-"
+                 f"{100 * members['frac_freq_steps_over_rel_change'].max():.0f} %.")
+    return lines
