@@ -154,3 +154,22 @@ def test_notebook01_members_reading_follows_the_table():
     assert "-2.0 % to +2.0 %" in lines[1]
     assert "the worst pair: nominal at r1's optimum keeps 2.00 of 16.00 mm/s (12 %)" in lines[2]
     assert "8-11" in lines[3] and "20-40 %" in lines[3]
+
+
+def test_notebook07_simulated_readings_follow_the_numbers():
+    import pandas as pd
+
+    from hexlib.book.studies_report import simulated_reading_lines
+
+    fid = pd.DataFrame(dict(simulated_mm_s=[1.0, 2.0, 3.0, 4.0], atlas_mm_s=[1.1, 1.9, 3.5, 4.0],
+                            error_mm_s=[0.1, -0.1, 0.5, 0.0]))
+
+    def cmp(sim_random, atlas_random):
+        return pd.DataFrame(dict(objective=["simulator", "simulator", "atlas", "atlas"], label=["pso", "random"] * 2,
+                                 seed=0, frac_oracle=[0.3, sim_random, 0.3, atlas_random]))
+
+    wide = simulated_reading_lines(fid, cmp(0.6, 0.5), 20)
+    assert "the atlas is above the simulation at 2 of the 4 points" in wide[0] and "worst 0.50" in wide[0]
+    assert "(gap +0.30)" in wide[1] and "wider on the simulator" in wide[1]
+    narrow = simulated_reading_lines(fid, cmp(0.4, 0.5), 20)
+    assert "narrower on the simulator" in narrow[1] and "about 0.10 of the oracle" in narrow[1]

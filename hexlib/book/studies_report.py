@@ -167,6 +167,35 @@ def fidelity_text(fid: pd.DataFrame) -> str:
             f"simulated speeds: mean {s['simulated_mean_mm_s']:.2f}, sd {s['simulated_sd_mm_s']:.2f} mm/s")
 
 
+def simulated_reading_lines(fid: pd.DataFrame, cmp_sim: pd.DataFrame, sim_n_iter: int) -> list[str]:
+    """Notebook 07's two readings that rest on fresh simulations (the off-grid fidelity check and the
+    simulator-in-the-loop re-check), generated from the run: simulated speeds are chaotic observables,
+    so on another machine these numbers move within their uncertainty and the sentences follow them."""
+    s = fidelity_summary(fid)
+    over = int((fid["error_mm_s"] > 0).sum())
+    lines = [f"Tabulated robots off grid: at {s['n_points']} random off-grid settings the atlas differs from a direct "
+             f"simulation by {s['median_abs_error_mm_s']:.2f} mm/s (median; mean {s['mean_abs_error_mm_s']:.2f}, worst "
+             f"{s['max_abs_error_mm_s']:.2f}), with a rank correlation of {s['spearman_rho']:.2f}, against a spread (sd) of "
+             f"simulated speeds of {s['simulated_sd_mm_s']:.2f} mm/s (mean {s['simulated_mean_mm_s']:.2f}); the atlas is "
+             f"above the simulation at {over} of the {s['n_points']} points (07_atlas_fidelity.png)."]
+    last = cmp_sim.sort_values("label")
+    get = {(r.objective, r.label): r.frac_oracle for r in last.itertuples()}
+    if all((o, a) in get for o in ("simulator", "atlas") for a in ("pso", "random")):
+        gs, ga = get[("simulator", "random")] - get[("simulator", "pso")], get[("atlas", "random")] - get[("atlas", "pso")]
+        seeds = sorted(set(cmp_sim["seed"]))
+        lines.append(
+            f"Re-checked on the simulator itself ({len(seeds)} swarm{'s' if len(seeds) > 1 else ''}, seed "
+            f"{', '.join(map(str, seeds))}, {sim_n_iter} trials per robot, every trial a full simulation): random search "
+            f"reaches {get[('simulator', 'random')]:.3f} of the oracle against PSO's {get[('simulator', 'pso')]:.3f} "
+            f"(gap {gs:+.2f}); the atlas runs of the same configuration give {get[('atlas', 'random')]:.3f} and "
+            f"{get[('atlas', 'pso')]:.3f} (gap {ga:+.2f}). "
+            + ("The gap is wider on the simulator: no sign that the atlas overstates PSO's deficit." if gs >= ga else
+               "The gap is narrower on the simulator: the atlas may overstate PSO's deficit by about "
+               f"{ga - gs:.2f} of the oracle.")
+            + " One swarm is not a statistic.")
+    return lines
+
+
 def _algorithm_configs(algorithms, pool, n_robots, n_iter):
     return [dict(algorithm=a, pool=pool, n_robots=n_robots, n_iter=n_iter) for a in algorithms]
 
