@@ -173,3 +173,22 @@ def test_notebook07_simulated_readings_follow_the_numbers():
     assert "(gap +0.30)" in wide[1] and "wider on the simulator" in wide[1]
     narrow = simulated_reading_lines(fid, cmp(0.4, 0.5), 20)
     assert "narrower on the simulator" in narrow[1] and "about 0.10 of the oracle" in narrow[1]
+
+
+def test_notebook00_readings_follow_the_numbers():
+    import pandas as pd
+
+    from hexlib.book.model_analysis import swarm_best_lines, window_lines
+
+    best = pd.DataFrame(dict(speed_mm_s=[1.0, 3.0, 6.0, 7.0, 20.0], frequency_hz=[280.0, 280.0, 460.0, 820.0, 820.0],
+                             duty_cycle=[0.5, 0.5, 0.3, 0.5, 0.5]))
+    lines = swarm_best_lines(best, 2.0, 5.0, 3.55)
+    assert "from 1.00 to 20.00 mm/s (mean 7.40, median 6.00 mm/s): 20 % are slow" in lines[0]
+    assert "40 % medium and 60 % fast" not in lines[0] and "20 % medium and 60 % fast" in lines[0]
+    assert "the fast class is the largest, and the mean lies above the median" in lines[0]
+    assert "2.1x" in lines[1] and "280 Hz for 2" in lines[2] and "D = 0.5 for 4" in lines[2]
+    win = pd.DataFrame(dict(difference_mm_s=[0.01, -0.2, 0.03, 1.0], relative_difference=[0.001, -0.1, 0.05, 0.5],
+                            full_cycles=[100, 100, 100, 100], adaptive_cycles=[30, 40, 50, 60]))
+    w = window_lines(win, {"full_s": 6.0, "adaptive_s": 4.0}, 1, 2)
+    assert "180 drive cycles instead of 400" in w[0] and "1.5x" in w[0]
+    assert "50 % of the trials agree" in w[1] and "for 1 of the 2 robots" in w[1]

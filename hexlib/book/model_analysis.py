@@ -35,6 +35,8 @@ from ..model.sim import DUTY_MAX, DUTY_MIN, SimSettings, Trajectory, walking_spe
 from ..params import LEG_NAMES, N_LEGS, TRIPOD, Robot
 
 __all__ = [
+    "swarm_best_lines",
+    "window_lines",
     "window_comparison",
     "leg_mode_table",
     "mode_shapes",
@@ -550,3 +552,45 @@ def prototype_reference() -> dict:
     if len(sweep["frequency_hz"]) != len(sweep["speed_mm_s"]):
         raise ValueError(f"{path}: [speed_sweep] frequency_hz and speed_mm_s differ in length")
     return ref
+
+
+# ------------------------------------------------------------------------------------------ readings
+# notebook 00's prose on simulated swarms, generated from the run: the speeds are chaotic observables,
+# so on another machine these numbers move within their uncertainty, and the sentences follow them
+def swarm_best_lines(best: pd.DataFrame, slow_mm_s: float, fast_mm_s: float, paper_pso_mm_s: float) -> list[str]:
+    """Section (g): the spread of the sampled robots' best grid speeds, their classes and where the best
+    points lie (``best`` from :func:`best_gait`: one row per robot)."""
+    s = best["speed_mm_s"].to_numpy()
+    n = s.size
+    slow, fast = float(np.mean(s < slow_mm_s)), float(np.mean(s > fast_mm_s))
+    order = {"slow": slow, "medium": 1 - slow - fast, "fast": fast}
+    largest = max(order, key=order.get)
+    freq = best["frequency_hz"].value_counts()
+    duty = best["duty_cycle"].value_counts()
+    return [
+        f"The best grid speeds of the {n} robots range from {s.min():.2f} to {s.max():.2f} mm/s (mean {s.mean():.2f}, "
+        f"median {np.median(s):.2f} mm/s): {100 * slow:.0f} % are slow (< {slow_mm_s:g} mm/s), "
+        f"{100 * order['medium']:.0f} % medium and {100 * fast:.0f} % fast (> {fast_mm_s:g} mm/s); the {largest} class "
+        f"is the largest, and the mean lies {'above' if s.mean() > np.median(s) else 'below'} the median.",
+        f"The grid mean is {s.mean() / paper_pso_mm_s:.1f}x the {paper_pso_mm_s:g} mm/s swarm average the paper reports "
+        "after PSO; they are different quantities (the calibration in notebook 03 matches the PSO swarm mean after 10 "
+        "iterations, not each robot's best grid point).",
+        "Best frequency: " + ", ".join(f"{f:g} Hz for {k}" for f, k in freq.items()) + "; best duty cycle: "
+        + ", ".join(f"D = {d:g} for {k}" for d, k in duty.items()) + ".",
+    ]
+
+
+def window_lines(win: pd.DataFrame, seconds: dict, moved: int, n_robots: int, tol_mm_s: float = 0.05,
+                 tol_rel: float = 0.02) -> list[str]:
+    """Section (h): the adaptive window against the full one (``win`` from :func:`window_comparison`)."""
+    d = win["difference_mm_s"].abs()
+    ok = (d <= tol_mm_s) | (win["relative_difference"].abs() <= tol_rel)
+    return [
+        f"Over the {len(win)} trials the adaptive window measures {win['adaptive_cycles'].sum():.0f} drive cycles "
+        f"instead of {win['full_cycles'].sum():.0f}, and the grids run {seconds['full_s'] / seconds['adaptive_s']:.1f}x "
+        f"faster ({seconds['full_s']:.1f} s against {seconds['adaptive_s']:.1f} s here): the settle and the transient are "
+        "paid either way.",
+        f"|adaptive - full|: median {d.median():.3f} mm/s, 90th percentile {d.quantile(0.9):.2f}, largest {d.max():.2f}; "
+        f"{100 * ok.mean():.0f} % of the trials agree within the fast integrator's tolerance ({100 * tol_rel:g} % or "
+        f"{tol_mm_s:g} mm/s). The grid optimum moves to another (f, D) for {moved} of the {n_robots} robots.",
+    ]
