@@ -239,3 +239,20 @@ def test_level_table_reads_each_instrument_present():
     assert row["mean_mm_s"].iloc[0] == pytest.approx(want.mean())
     assert row["se_mm_s"].iloc[0] == pytest.approx(want.std(ddof=1) / np.sqrt(6))
     assert level_table({}).empty
+
+
+def test_fig10_powered_draws_bands_per_central_part(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from hexlib.book.powered_report import fig10_powered
+
+    rng = np.random.default_rng(12)
+    assert fig10_powered({}, 3.55, 3.7) is None
+    fig = fig10_powered({"central_200": _fake_central(200, 0.2, range(25), rng),
+                         "central_50": _fake_central(50, 0.1, range(25), rng)}, 3.55, 3.7)
+    axes = fig.axes
+    assert [a.get_title() for a in axes] == ["200 robots", "50 robots"]
+    # two mean curves per panel, and the paper's two points on the 200-robot panel only
+    assert len(axes[0].lines) == 4 and len(axes[1].lines) == 2 and len(axes[0].collections) == 2
+    fig.savefig(tmp_path / "fig10.png")

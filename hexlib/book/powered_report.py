@@ -10,7 +10,8 @@ import pandas as pd
 
 from .. import powered as P
 
-__all__ = ["registration_lines", "parts_table", "heldout_rerun_table", "central_figure", "verdict_lines", "level_table"]
+__all__ = ["registration_lines", "parts_table", "heldout_rerun_table", "central_figure", "verdict_lines", "level_table",
+           "fig10_powered"]
 
 
 def registration_lines(claims: dict) -> list[str]:
@@ -116,3 +117,38 @@ def level_table(parts: dict, iterations=(10, 49)) -> pd.DataFrame:
                                      se_mm_s=float(v.std(ddof=1) / len(v) ** 0.5) if len(v) > 1 else float("nan"),
                                      swarms=len(v)))
     return pd.DataFrame(rows)
+
+
+def fig10_powered(parts: dict, paper_pso_mm_s: float, paper_cpso_mm_s: float, read_at: int = 10):
+    """The paper's Fig. 10 with the registered swarms: per central part present, the swarm-mean measured
+    speed of PSO and CPSO at every iteration, the mean over the swarms with its 95 % t band, and the
+    paper's two values where it reads its curves; None when no central part exists."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from scipy import stats
+
+    from ..claims import seed_curves
+    from ..claimspec import arm_label
+
+    sizes = [n for n in (200, 50) if f"central_{n}" in parts]
+    if not sizes:
+        print("no central part yet: run `python -m hexlib.powered run --part central_200 --part central_50`")
+        return None
+    fig, axes = plt.subplots(1, len(sizes), figsize=(5.8 * len(sizes), 3.8), squeeze=False, sharey=True)
+    for ax, n in zip(axes[0], sizes):
+        t = parts[f"central_{n}"]
+        for arm, colour in (("pso", "tab:blue"), ("cpso", "tab:orange")):
+            cur = seed_curves(t, arm_label(arm, n), P.METRIC)  # iterations x seeds
+            m = cur.mean(axis=1).to_numpy()
+            half = stats.t.ppf(0.975, cur.shape[1] - 1) * cur.std(axis=1, ddof=1).to_numpy() / np.sqrt(cur.shape[1])
+            it = cur.index.to_numpy()
+            ax.plot(it, m, color=colour, label=f"{arm.upper()} (mean of {cur.shape[1]} swarms, 95 % band)")
+            ax.fill_between(it, m - half, m + half, color=colour, alpha=0.25, lw=0)
+        if n == 200:  # the paper's Fig. 10 is a 200-robot swarm
+            ax.plot([read_at], [paper_pso_mm_s], "s", mfc="none", color="tab:blue", label=f"paper PSO ({paper_pso_mm_s:g})")
+            ax.plot([read_at], [paper_cpso_mm_s], "o", mfc="none", color="tab:orange",
+                    label=f"paper CPSO ({paper_cpso_mm_s:g})")
+        ax.set(title=f"{n} robots", xlabel="iteration (trials per robot - 1)", ylabel="swarm-mean measured speed (mm/s)")
+        ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    return fig
