@@ -620,7 +620,8 @@ def main(argv=None) -> int:
     if args.cmd == "status":
         for name, p in PARTS.items():
             st = part_status(name)
-            print(f"{name}: " + ", ".join(f"{s.split('.', 1)[1]} {v}" for s, v in st.items()) + f"  ({p.what})")
+            # a stem is "<part>.<first>-<last>", and part names hold dots (robust_V110-s0.05)
+            print(f"{name}: " + ", ".join(f"{s[len(name) + 1:]} {v}" for s, v in st.items()) + f"  ({p.what})")
         return 0
     if args.cmd == "run":
         for name in args.part:

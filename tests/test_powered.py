@@ -256,3 +256,13 @@ def test_fig10_powered_draws_bands_per_central_part(tmp_path):
     # two mean curves per panel, and the paper's two points on the 200-robot panel only
     assert len(axes[0].lines) == 4 and len(axes[1].lines) == 2 and len(axes[0].collections) == 2
     fig.savefig(tmp_path / "fig10.png")
+
+
+def test_status_names_each_chunk_by_its_seeds(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr(P, "A2_DIR", tmp_path)
+    monkeypatch.setattr(P, "PARTS", {k: v for k, v in P.PARTS.items() if k in ("fresh", "simulated_50")})
+    monkeypatch.setattr(P, "part_status", lambda name, directory=None: {f"{name}.1-2": "missing"})
+    P.PARTS["robust_V110-s0.05"] = dataclasses.replace(P.PARTS["fresh"], name="robust_V110-s0.05")
+    assert P.main(["status"]) == 0
+    out = capsys.readouterr().out
+    assert "robust_V110-s0.05: 1-2 missing" in out and "fresh: 1-2 missing" in out
