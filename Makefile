@@ -207,7 +207,8 @@ claims: $(STAMP) ## Simulator-in-the-loop Fig. 10 swarms of the claims (fresh ro
 atlas-v2: $(STAMP) ## Build the missing atlas-v2 parts (data/atlas/v2/, d1.0 first; resumable; status: python -m hexlib.atlas_build status-v2)
 	$(BIN)/python -m hexlib.atlas_build build-v2
 
-AMENDMENT2_PARTS ?= fresh central_200 central_50 sa_pso indiv size diversity simulated_50 simulated_200
+# diversity last: it needs the diversity pools, which are built after d1.0 (the simulated parts need no atlas)
+AMENDMENT2_PARTS ?= fresh central_200 central_50 sa_pso indiv size simulated_50 simulated_200 diversity
 amendment2: $(STAMP) ## Run amendment 2's registered parts (data/claims/a2/; AMENDMENT2_PARTS=...; status: python -m hexlib.powered status)
 	$(BIN)/python -m hexlib.powered run $(foreach p,$(AMENDMENT2_PARTS),--part $(p))
 

@@ -133,6 +133,9 @@ def part_configs(name: str, seed: int | None = None) -> list[dict]:
     parts' configurations depend on the seed (its block of the group's draw): ``seed`` picks them, None
     lists those of every seed in order."""
     p = _part(name)
+    if seed is not None and p.kind != "diversity":
+        raise ValueError(f"part_configs({name!r}, seed={seed!r}): only the diversity parts' configurations depend on "
+                         "the seed; call it without seed")
     if p.kind == "diversity":
         out = []
         for s in (p.seeds if seed is None else [seed]):
@@ -434,7 +437,7 @@ def diversity_table(table: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for d in DIVERSITY_POOLS:
         score = _per_seed(table, arm_label("pso", f"d{d:g}"), LAST, "frac_oracle")
-        rows += [(int(s), divmod(int(s) - DIVERSITY["seed0"], DIVERSITY["blocks"])[0], d, float(v)) for s, v in score.items()]
+        rows += [(int(s), diversity_block(int(s))[0], d, float(v)) for s, v in score.items()]
     if not rows:
         raise ValueError(f"diversity_table: no PSO rows of levels {list(DIVERSITY_POOLS)} at iteration {LAST}; labels "
                          f"present: {sorted(set(table['label']))}")
@@ -572,8 +575,8 @@ def _verdicts(tab, extra, parts, sp, margin, alpha, rng):
         put("diversity_hurts_pso", 50, sp["diversity_hurts_pso"].rule.verdict(r.estimate, p_holm=r.p_holm), r.ours,
             r.estimate, p_holm=r.p_holm)
     else:
-        put("diversity_hurts_pso", 50, "not judged", "the diversity part is missing: its atlas-v2 pools d0.0, d0.5 "
-            "and d2.0 (400 robots each) and d1.0 (1600) must be built first")
+        put("diversity_hurts_pso", 50, "not judged", "the diversity part has not run (it reads the atlas-v2 pools "
+            "d0.0, one robot, d0.5 and d2.0, 400 robots each, and d1.0, 1600: python -m hexlib.atlas_build status-v2)")
     r = row["individual_below_coordinated"]
     v = ("reproduced" if r.p_holm < alpha else "contradicted" if r.ci_hi < 0 else "not shown") if r.judged else "not judged"
     put("individual_below_coordinated", 50, v, r.ours, r.estimate, r.ci_lo, r.ci_hi, r.p_holm)

@@ -153,7 +153,7 @@ def test_notebook01_members_reading_follows_the_table():
     assert "span 150 Hz and 0.1 in duty cycle, from 200 to 350 Hz" in lines[0]
     assert "-2.0 % to +2.0 %" in lines[1]
     assert "the worst pair: nominal at r1's optimum keeps 2.00 of 16.00 mm/s (12 %)" in lines[2]
-    assert "8-11" in lines[3] and "20-40 %" in lines[3]
+    assert "8-11" in lines[3] and "more than 50 %: 20-40 %" in lines[3]
 
 
 def test_notebook07_simulated_readings_follow_the_numbers():
@@ -173,6 +173,13 @@ def test_notebook07_simulated_readings_follow_the_numbers():
     assert "(gap +0.30)" in wide[1] and "wider on the simulator" in wide[1]
     narrow = simulated_reading_lines(fid, cmp(0.4, 0.5), 20)
     assert "narrower on the simulator" in narrow[1] and "about 0.10 of the oracle" in narrow[1]
+    flipped = simulated_reading_lines(fid, cmp(0.2, 0.5), 20)
+    assert "trails PSO" in flipped[1] and "disagree on which of the two is ahead" in flipped[1]
+    both_neg = simulated_reading_lines(fid, cmp(0.25, 0.1), 20)  # PSO ahead on both: a deficit of random search
+    assert "narrower on the simulator: the atlas overstates it by about 0.15" in both_neg[1]
+    two = pd.concat([cmp(0.6, 0.5), cmp(0.4, 0.5).assign(seed=1)], ignore_index=True)
+    many = simulated_reading_lines(fid, two, 20)[1]
+    assert "2 swarms, seeds 0, 1" in many and "0.500 of the oracle against 0.300" in many and "small sample" in many
 
 
 def test_notebook00_readings_follow_the_numbers():
@@ -183,12 +190,43 @@ def test_notebook00_readings_follow_the_numbers():
     best = pd.DataFrame(dict(speed_mm_s=[1.0, 3.0, 6.0, 7.0, 20.0], frequency_hz=[280.0, 280.0, 460.0, 820.0, 820.0],
                              duty_cycle=[0.5, 0.5, 0.3, 0.5, 0.5]))
     lines = swarm_best_lines(best, 2.0, 5.0, 3.55)
-    assert "from 1.00 to 20.00 mm/s (mean 7.40, median 6.00 mm/s): 20 % are slow" in lines[0]
-    assert "40 % medium and 60 % fast" not in lines[0] and "20 % medium and 60 % fast" in lines[0]
-    assert "the fast class is the largest, and the mean lies above the median" in lines[0]
+    assert "from 1.00 to 20.00 mm/s (mean 7.40, median 6.00 mm/s): 1 slow (< 2 mm/s, 20 %)" in lines[0]
+    assert "1 medium (20 %) and 3 fast (> 5 mm/s, 60 %)" in lines[0]
+    assert "the largest class: fast; the mean lies above the median" in lines[0]
+    tie = swarm_best_lines(best.assign(speed_mm_s=[1.0, 1.5, 3.0, 4.0, 6.0]), 2.0, 5.0, 3.55)[0]
+    assert "the largest class: slow and medium" in tie
     assert "2.1x" in lines[1] and "280 Hz for 2" in lines[2] and "D = 0.5 for 4" in lines[2]
     win = pd.DataFrame(dict(difference_mm_s=[0.01, -0.2, 0.03, 1.0], relative_difference=[0.001, -0.1, 0.05, 0.5],
                             full_cycles=[100, 100, 100, 100], adaptive_cycles=[30, 40, 50, 60]))
     w = window_lines(win, {"full_s": 6.0, "adaptive_s": 4.0}, 1, 2)
     assert "180 drive cycles instead of 400" in w[0] and "1.5x" in w[0]
-    assert "50 % of the trials agree" in w[1] and "for 1 of the 2 robots" in w[1]
+    assert "50 % of the trials agree" in w[1] and "50 % miss it" in w[1] and "for 1 of the 2 robots" in w[1]
+    assert "1.5x slower" in window_lines(win, {"full_s": 4.0, "adaptive_s": 6.0}, 1, 2)[0]
+
+
+def test_amendment2_verdict_lines_and_notebook02_summary(tmp_path):
+    import pandas as pd
+
+    from hexlib.book.claims import amendment2_verdict_lines
+    from hexlib.book.sensing_study import first_trial_lines, in_short_lines
+
+    assert "run it for the verdicts" in amendment2_verdict_lines(tmp_path, ["feature_tracks_speed"])[0]
+    pd.DataFrame([dict(claim="cpso_gain_fig10", size=200, verdict="inconclusive", ours="a"),
+                  dict(claim="cpso_gain_fig10", size=50, verdict="not judged", ours="b"),
+                  dict(claim="feature_tracks_speed", size=400, verdict="contradicted", ours="c")]).to_csv(
+        tmp_path / "15_verdicts.csv", index=False)
+    pd.DataFrame([dict(claim="cpso_gain_fig10", n_units=710), dict(claim="feature_tracks_speed", n_units=400)]).to_csv(
+        tmp_path / "15_family.csv", index=False)
+    lines = amendment2_verdict_lines(tmp_path, ["cpso_gain_fig10", "feature_tracks_speed"])
+    assert lines == ["Notebook 15 (amendment 2), cpso_gain_fig10 (200): inconclusive (a; 710 independent units).",
+                     "Notebook 15 (amendment 2), cpso_gain_fig10 (50): not judged (b).",
+                     "Notebook 15 (amendment 2), feature_tracks_speed (400): contradicted (c; 400 independent units)."]
+    corr = pd.DataFrame([dict(trials="all trials", quantity=q, n=10, spearman_rho=r, p_value=p)
+                         for q, r, p in (("variability_z_um", -0.5, 1e-4), ("rel_variability_z", -0.3, 1e-3))])
+    counts = pd.DataFrame({"slow": [6, 2], "medium": [3, 3], "fast": [1, 5], "mean speed (mm/s)": [1.5, 4.0],
+                           "median speed (mm/s)": [1.0, 3.5]}, index=["initial", "good"])
+    scan = pd.DataFrame([dict(measure="vx", leg_name="R1", phase_deg=110.0, spearman_rho=-0.4)])
+    short = in_short_lines(counts, corr, "f", -0.3, 0.01, -0.2, scan)
+    assert "both fall with speed, as the paper's remark says" in short[1] and "60.0 % of the robots are slow" in short[0]
+    first = first_trial_lines(None, counts, [1, 2, 3], [1, 2, 3.5], [280.0, 280.0, 900.0], 2.0, 5.0, 3.55, n_settings=4)
+    assert "most of the swarm is slow: 6 of the 10 robots" in first[0] and "best-of-4-settings mean is above it" in first[2]

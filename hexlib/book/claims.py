@@ -213,12 +213,18 @@ def amendment2_verdict_lines(results_dir, claims) -> list[str]:
     ``results_dir``) with its estimate, or one line saying to run notebook 15."""
     from pathlib import Path
 
-    path = Path(results_dir) / "15_verdicts.csv"
+    path, fam = Path(results_dir) / "15_verdicts.csv", Path(results_dir) / "15_family.csv"
     if not path.exists():
         return ["Notebook 15 judges these statements with the registered runs of amendment 2 (run it for the verdicts)."]
-    table = pd.read_csv(path).drop_duplicates("claim").set_index("claim")
-    return [f"Notebook 15 (amendment 2), {c} on {table.loc[c, 'size']} independent units: {table.loc[c, 'verdict']} "
-            f"({table.loc[c, 'ours']})." for c in claims if c in table.index]
+    table = pd.read_csv(path)
+    units = pd.read_csv(fam).groupby("claim")["n_units"].max().to_dict() if fam.exists() else {}
+    out = []
+    for c in claims:
+        for r in table[table["claim"] == c].itertuples():
+            n = units.get(c, 0)
+            out.append(f"Notebook 15 (amendment 2), {c} ({r.size}): {r.verdict} ({r.ours}"
+                       + (f"; {n} independent units" if r.verdict != "not judged" and n else "") + ").")
+    return out
 
 
 def notebook13_verdict_lines(results_dir, claims, where: str = "on 20 swarms") -> list[str]:

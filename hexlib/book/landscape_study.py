@@ -116,7 +116,8 @@ def grid_summary(land: pd.DataFrame, robot: int, *, label: str, grid: str, modes
     }
 
 
-def members_lines(summary: pd.DataFrame, cross: pd.DataFrame, nominal_modes_hz: tuple[float, float]) -> list[str]:
+def members_lines(summary: pd.DataFrame, cross: pd.DataFrame, nominal_modes_hz: tuple[float, float],
+                  rel_change: float = 0.5) -> list[str]:
     """Section (c)'s reading, generated from the run: where each robot of the coarse grid peaks, how far
     apart the optima and the resonances are, and what a shared setting costs (``summary`` rows of the
     coarse grid first, as notebook 01 builds them; ``cross`` from :func:`cross_evaluation`)."""
@@ -146,7 +147,7 @@ def members_lines(summary: pd.DataFrame, cross: pd.DataFrame, nominal_modes_hz: 
                  + f" of its own best speed; the worst pair: {rows['robot'].iloc[i]} at {rows['robot'].iloc[j]}'s optimum "
                  f"keeps {cross.iloc[i, j]:.2f} of {cross.iloc[i, i]:.2f} mm/s ({100 * keep[i, j]:.0f} %).")
     lines.append(f"Local maxima of the members' coarse landscapes: {members['local_maxima'].min()}-"
-                 f"{members['local_maxima'].max()}; frequency steps changing the speed by more than half: "
+                 f"{members['local_maxima'].max()}; frequency steps changing the speed by more than {100 * rel_change:g} %: "
                  f"{100 * members['frac_freq_steps_over_rel_change'].min():.0f}-"
                  f"{100 * members['frac_freq_steps_over_rel_change'].max():.0f} %.")
     return lines

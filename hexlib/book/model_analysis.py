@@ -562,16 +562,18 @@ def swarm_best_lines(best: pd.DataFrame, slow_mm_s: float, fast_mm_s: float, pap
     points lie (``best`` from :func:`best_gait`: one row per robot)."""
     s = best["speed_mm_s"].to_numpy()
     n = s.size
-    slow, fast = float(np.mean(s < slow_mm_s)), float(np.mean(s > fast_mm_s))
-    order = {"slow": slow, "medium": 1 - slow - fast, "fast": fast}
-    largest = max(order, key=order.get)
+    count = {"slow": int(np.sum(s < slow_mm_s)), "fast": int(np.sum(s > fast_mm_s))}
+    count["medium"] = n - count["slow"] - count["fast"]
+    top = max(count.values())
+    largest = [c for c in ("slow", "medium", "fast") if count[c] == top]
+    where = "above" if s.mean() > np.median(s) else "below" if s.mean() < np.median(s) else "at"
     freq = best["frequency_hz"].value_counts()
     duty = best["duty_cycle"].value_counts()
     return [
         f"The best grid speeds of the {n} robots range from {s.min():.2f} to {s.max():.2f} mm/s (mean {s.mean():.2f}, "
-        f"median {np.median(s):.2f} mm/s): {100 * slow:.0f} % are slow (< {slow_mm_s:g} mm/s), "
-        f"{100 * order['medium']:.0f} % medium and {100 * fast:.0f} % fast (> {fast_mm_s:g} mm/s); the {largest} class "
-        f"is the largest, and the mean lies {'above' if s.mean() > np.median(s) else 'below'} the median.",
+        f"median {np.median(s):.2f} mm/s): {count['slow']} slow (< {slow_mm_s:g} mm/s, {100 * count['slow'] / n:.0f} %), "
+        f"{count['medium']} medium ({100 * count['medium'] / n:.0f} %) and {count['fast']} fast (> {fast_mm_s:g} mm/s, "
+        f"{100 * count['fast'] / n:.0f} %); the largest class: {' and '.join(largest)}; the mean lies {where} the median.",
         f"The grid mean is {s.mean() / paper_pso_mm_s:.1f}x the {paper_pso_mm_s:g} mm/s swarm average the paper reports "
         "after PSO; they are different quantities (the calibration in notebook 03 matches the PSO swarm mean after 10 "
         "iterations, not each robot's best grid point).",
@@ -585,12 +587,14 @@ def window_lines(win: pd.DataFrame, seconds: dict, moved: int, n_robots: int, to
     """Section (h): the adaptive window against the full one (``win`` from :func:`window_comparison`)."""
     d = win["difference_mm_s"].abs()
     ok = (d <= tol_mm_s) | (win["relative_difference"].abs() <= tol_rel)
+    ratio = seconds["full_s"] / seconds["adaptive_s"]
+    pace = f"{ratio:.1f}x faster" if ratio > 1 else f"{1 / ratio:.1f}x slower" if ratio < 1 else "as fast"
     return [
         f"Over the {len(win)} trials the adaptive window measures {win['adaptive_cycles'].sum():.0f} drive cycles "
-        f"instead of {win['full_cycles'].sum():.0f}, and the grids run {seconds['full_s'] / seconds['adaptive_s']:.1f}x "
-        f"faster ({seconds['full_s']:.1f} s against {seconds['adaptive_s']:.1f} s here): the settle and the transient are "
-        "paid either way.",
+        f"instead of {win['full_cycles'].sum():.0f}, and the grids run {pace} ({seconds['full_s']:.1f} s against "
+        f"{seconds['adaptive_s']:.1f} s here; the settle and the transient are paid either way).",
         f"|adaptive - full|: median {d.median():.3f} mm/s, 90th percentile {d.quantile(0.9):.2f}, largest {d.max():.2f}; "
         f"{100 * ok.mean():.0f} % of the trials agree within the fast integrator's tolerance ({100 * tol_rel:g} % or "
-        f"{tol_mm_s:g} mm/s). The grid optimum moves to another (f, D) for {moved} of the {n_robots} robots.",
+        f"{tol_mm_s:g} mm/s), {100 * (1 - ok.mean()):.0f} % miss it. The grid optimum moves to another (f, D) for "
+        f"{moved} of the {n_robots} robots.",
     ]

@@ -121,8 +121,9 @@ def _arc(phases_deg) -> str:
 
 
 def first_trial_lines(trials: pd.DataFrame, counts: pd.DataFrame, screen_best, good_speed, best_freq,
-                      slow_mm_s: float, fast_mm_s: float, paper_pso_mm_s: float) -> list[str]:
-    """Section (a): the classes of the random first trial and of the good trial, and the screening."""
+                      slow_mm_s: float, fast_mm_s: float, paper_pso_mm_s: float, n_settings: int) -> list[str]:
+    """Section (a): the classes of the random first trial and of the good trial, and the screening over
+    ``n_settings`` drive settings."""
     n = int(counts.loc["initial", ["slow", "medium", "fast"]].sum())
     ci, cg = counts.loc["initial"], counts.loc["good"]
     share = ci["slow"] / n
@@ -141,7 +142,7 @@ def first_trial_lines(trials: pd.DataFrame, counts: pd.DataFrame, screen_best, g
         f"{np.median(np.abs(np.asarray(screen_best) - np.asarray(good_speed))):.2f} mm/s. Winning screening "
         "frequencies: " + ", ".join(f"{f:g} Hz ({k} robots)" for f, k in wins.items()) + ".",
         f"For scale: the paper's PSO-optimised swarm averages {paper_pso_mm_s:g} mm/s; this best-of-"
-        f"{len(wins) if len(wins) > 1 else 1}-settings mean is {'above' if good_mean > paper_pso_mm_s else 'below'} "
+        f"{n_settings}-settings mean is {'above' if good_mean > paper_pso_mm_s else 'below' if good_mean < paper_pso_mm_s else 'at'} "
         "it. They are different quantities: the calibration (notebook 03) matches the PSO swarm mean after 10 "
         "iterations, not a per-robot best of a few chosen settings.",
     ]
@@ -164,6 +165,17 @@ def phase_plot_lines(rep_tab: pd.DataFrame, phase_data: dict) -> list[str]:
     return lines
 
 
+def _remark_signs(corr: pd.DataFrame, alpha: float) -> list[str]:
+    """Per variability measure (absolute, relative) over all trials: does the run speak against the paper's
+    remark (a significantly positive rho), for it (significantly negative) or neither."""
+    r = corr.set_index(["trials", "quantity"])
+    out = []
+    for q in ("variability_z_um", "rel_variability_z"):
+        rho, p = r.loc[("all trials", q), "spearman_rho"], r.loc[("all trials", q), "p_value"]
+        out.append("against it" if rho > 0 and p < alpha else "for it" if rho < 0 and p < alpha else "inconclusive")
+    return out
+
+
 def variability_lines(var_by_class: pd.DataFrame, corr: pd.DataFrame, n_big: int, less_abs: float,
                       less_rel: float, alpha: float = 0.05) -> list[str]:
     """Sections (b, c): leg-motion variability against speed, across robots and within robots; whether
@@ -181,10 +193,7 @@ def variability_lines(var_by_class: pd.DataFrame, corr: pd.DataFrame, n_big: int
                    f"{per[0]:+.2f} on the initial and {per[1]:+.2f} on the good trial.")
     out.append(f"Within robots ({n_big} whose two trials differ by more than 1 mm/s) the faster trial has the lower "
                f"absolute scatter in {100 * less_abs:.0f} % and the lower relative scatter in {100 * less_rel:.0f} % of cases.")
-    signs = []
-    for q in ("variability_z_um", "rel_variability_z"):
-        rho, p = r.loc[("all trials", q), "spearman_rho"], r.loc[("all trials", q), "p_value"]
-        signs.append("against it" if rho > 0 and p < alpha else "for it" if rho < 0 and p < alpha else "inconclusive")
+    signs = _remark_signs(corr, alpha)
     word = {("against it", "against it"): "This run contradicts the paper's remark in absolute and in relative terms.",
             ("for it", "for it"): "This run agrees with the paper's remark in absolute and in relative terms."}
     out.append(word.get(tuple(signs), f"On the paper's remark (a negative correlation) this run is {signs[0]} in absolute "
@@ -229,15 +238,17 @@ def in_short_lines(counts: pd.DataFrame, corr: pd.DataFrame, feat_name: str, rho
     ci = counts.loc["initial"]
     n = int(ci[["slow", "medium", "fast"]].sum())
     r = corr.set_index(["trials", "quantity"])
-    ra, pa = r.loc[("all trials", "variability_z_um"), ["spearman_rho", "p_value"]]
-    rr, pr = r.loc[("all trials", "rel_variability_z"), ["spearman_rho", "p_value"]]
-    both_up = ra > 0 and rr > 0 and pa < alpha and pr < alpha
+    ra = r.loc[("all trials", "variability_z_um"), "spearman_rho"]
+    rr = r.loc[("all trials", "rel_variability_z"), "spearman_rho"]
+    signs = _remark_signs(corr, alpha)
     best = scan.iloc[0]
     return [
         f"(a) At the first CPSO trial {100 * ci['slow'] / n:.1f} % of the robots are slow ({int(ci['fast'])} of {n} fast).",
         f"(b, c) Leg-motion scatter vs speed: absolute rho {ra:+.2f}, relative rho {rr:+.2f}; "
-        + ("both grow with speed, against the paper's remark that faster robots move their legs more regularly."
-           if both_up else "the paper's remark (a negative correlation) is not contradicted in both terms here."),
+        + {("against it", "against it"): "both grow with speed, against the paper's remark that faster robots move "
+                                          "their legs more regularly.",
+           ("for it", "for it"): "both fall with speed, as the paper's remark says."}.get(
+            tuple(signs), f"on the paper's remark this run is {signs[0]} in absolute and {signs[1]} in relative terms."),
         f"(d) The feature picked by the stated rule, {feat_name} (rho {rho:+.2f}), "
         f"{'beats' if p_null < alpha else 'does not beat'} the scan's chance level ({100 * p_null:.1f} % of shuffles "
         "as strong) and "

@@ -178,21 +178,25 @@ def simulated_reading_lines(fid: pd.DataFrame, cmp_sim: pd.DataFrame, sim_n_iter
              f"{s['max_abs_error_mm_s']:.2f}), with a rank correlation of {s['spearman_rho']:.2f}, against a spread (sd) of "
              f"simulated speeds of {s['simulated_sd_mm_s']:.2f} mm/s (mean {s['simulated_mean_mm_s']:.2f}); the atlas is "
              f"above the simulation at {over} of the {s['n_points']} points (07_atlas_fidelity.png)."]
-    last = cmp_sim.sort_values("label")
-    get = {(r.objective, r.label): r.frac_oracle for r in last.itertuples()}
+    get = cmp_sim.groupby(["objective", "label"])["frac_oracle"].mean().to_dict()  # mean over the swarms
     if all((o, a) in get for o in ("simulator", "atlas") for a in ("pso", "random")):
         gs, ga = get[("simulator", "random")] - get[("simulator", "pso")], get[("atlas", "random")] - get[("atlas", "pso")]
         seeds = sorted(set(cmp_sim["seed"]))
+        many = len(seeds) > 1
+        lead = "leads PSO" if gs > 0 else "trails PSO" if gs < 0 else "ties with PSO"
+        if gs * ga <= 0:
+            compare = "The atlas and the simulator disagree on which of the two is ahead."
+        elif abs(gs) >= abs(ga):
+            compare = ("The gap is as wide or wider on the simulator: no sign that the atlas overstates it.")
+        else:
+            compare = f"The gap is narrower on the simulator: the atlas overstates it by about {abs(ga) - abs(gs):.2f} of the oracle."
         lines.append(
-            f"Re-checked on the simulator itself ({len(seeds)} swarm{'s' if len(seeds) > 1 else ''}, seed "
-            f"{', '.join(map(str, seeds))}, {sim_n_iter} trials per robot, every trial a full simulation): random search "
-            f"reaches {get[('simulator', 'random')]:.3f} of the oracle against PSO's {get[('simulator', 'pso')]:.3f} "
-            f"(gap {gs:+.2f}); the atlas runs of the same configuration give {get[('atlas', 'random')]:.3f} and "
-            f"{get[('atlas', 'pso')]:.3f} (gap {ga:+.2f}). "
-            + ("The gap is wider on the simulator: no sign that the atlas overstates PSO's deficit." if gs >= ga else
-               "The gap is narrower on the simulator: the atlas may overstate PSO's deficit by about "
-               f"{ga - gs:.2f} of the oracle.")
-            + " One swarm is not a statistic.")
+            f"Re-checked on the simulator itself ({len(seeds)} swarm{'s' if many else ''}, seed{'s' if many else ''} "
+            f"{', '.join(map(str, seeds))}, {sim_n_iter} trials per robot, every trial a full simulation"
+            f"{', means over the swarms' if many else ''}): random search {lead}, {get[('simulator', 'random')]:.3f} of the "
+            f"oracle against {get[('simulator', 'pso')]:.3f} (gap {gs:+.2f}); the atlas runs of the same configuration give "
+            f"{get[('atlas', 'random')]:.3f} and {get[('atlas', 'pso')]:.3f} (gap {ga:+.2f}). " + compare
+            + (f" {len(seeds)} swarms are a small sample." if many else " One swarm is not a statistic."))
     return lines
 
 
