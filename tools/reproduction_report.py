@@ -12,7 +12,7 @@ taken as its half-width / 1.96; the floor is the re-simulation rule's 0.01 mm/s 
 (``*_mm_s``) and 0 for every other column (fractions, ratios, iterations, p-values have other units).
 Values the table states no uncertainty for are counted apart as
 "changed, no stated uncertainty" (a single simulated trial moves by up to 10-20 % on another machine;
-the verdicts built from them are what is judged).  Every verdict of notebooks 03 and 13 (columns
+the verdicts built from them are what is judged).  Every verdict of notebooks 03, 13 and 15 (columns
 ``verdict`` and ``claim_verdict``) is listed as same or changed; a changed verdict makes ``--strict``
 exit 1.  Written to build/reproduction.md.
 """
@@ -175,7 +175,7 @@ def build_report() -> tuple[str, int]:
             if n_bit == len(tables) and not fig_changed else
             f"**{n_bit} of {len(tables)} tables bit-identical**; {len(tables) - n_bit} regenerated with other values")
     lines += ["# Reproduction report", "", head + ".", "",
-              f"Verdicts of notebooks 03 and 13: **{len(all_verdicts) - len(changed_verdicts)} of {len(all_verdicts)} "
+              f"Verdicts of notebooks 03, 13 and 15: **{len(all_verdicts) - len(changed_verdicts)} of {len(all_verdicts)} "
               f"same**" + (f", **{len(changed_verdicts)} changed**" if changed_verdicts else "") + ".", "",
               f"Tables with values outside their stated uncertainty or changed labels: {n_out}.", "",
               f"This run: {describe(environment_fingerprint())}", "",
