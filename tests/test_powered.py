@@ -266,3 +266,30 @@ def test_status_names_each_chunk_by_its_seeds(capsys, tmp_path, monkeypatch):
     assert P.main(["status"]) == 0
     out = capsys.readouterr().out
     assert "robust_V110-s0.05: 1-2 missing" in out and "fresh: 1-2 missing" in out
+
+
+def test_gain_estimates_and_their_consistency(tmp_path):
+    """Every CPSO - PSO estimate in one table; Cochran's Q finds an estimate far off, not one within chance."""
+    from hexlib.book.powered_report import gain_consistency, gain_estimates
+
+    rng = np.random.default_rng(21)
+    tab = _fake_central(200, 0.2, range(60), rng)
+    sim = tab[tab["label"].isin(["pso@200", "cpso@200"]) & (tab["seed"] < 20)].assign(
+        label=lambda t: t["label"] + " simulator")
+    pd.DataFrame([dict(metric="mean_speed_mm_s", iteration="last", a="pso@200 simulator", b="cpso@200 simulator",
+                       n_seeds=5, mean_diff=-3.0, ci_lo=-3.1, ci_hi=-2.9),
+                  dict(metric="mean_speed_mm_s", iteration=10, a="pso@200", b="cpso@200", n_seeds=20, mean_diff=9.0,
+                       ci_lo=8.0, ci_hi=10.0)]).to_csv(tmp_path / "13_fig10_differences.csv", index=False)
+    est = gain_estimates({"central_200": tab, "simulated_200": sim}, tmp_path)
+    assert list(est["source"]) == ["notebook 13", "amendment 2 (central_200)", "amendment 2 (simulated_200)"]
+    d = (P._per_seed(tab, "cpso@200", 49) - P._per_seed(tab, "pso@200", 49)).to_numpy()
+    reg = est.iloc[1]
+    assert reg["swarms"] == 60 and reg["estimate_mm_s"] == pytest.approx(d.mean())
+    assert reg["se_mm_s"] == pytest.approx(d.std(ddof=1) / np.sqrt(60))
+    # from a t interval: the SD that gives it back
+    assert est.iloc[0]["sd_mm_s"] == pytest.approx(0.1 / 2.776445 * np.sqrt(5), rel=1e-5)
+    far = gain_consistency(est)
+    assert far["p_q"].iloc[0] < 1e-6 and far["minus_registered_mm_s"].iloc[0] == pytest.approx(-3.0 - d.mean())
+    near = gain_consistency(est.iloc[1:])
+    assert near["p_q"].iloc[0] > 0.05 and near["lo"].iloc[1] < 0 < near["hi"].iloc[1]
+    assert np.isnan(near["minus_registered_mm_s"].iloc[0])  # the registered row is not compared with itself

@@ -11,7 +11,7 @@ import pandas as pd
 from .. import powered as P
 
 __all__ = ["registration_lines", "parts_table", "heldout_rerun_table", "central_figure", "verdict_lines", "level_table",
-           "fig10_powered"]
+           "fig10_powered", "gain_estimates", "gain_consistency"]
 
 
 def registration_lines(claims: dict) -> list[str]:
@@ -152,3 +152,96 @@ def fig10_powered(parts: dict, paper_pso_mm_s: float, paper_cpso_mm_s: float, re
         ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     return fig
+
+
+def _row(source, instrument, n, swarms, mean, lo, hi, sd=None, superseded=False):
+    """One estimate of CPSO - PSO with its SE (from the per-swarm SD, else from its 95 % t interval);
+    ``superseded``: the same swarms were run again (left out of the consistency test)."""
+    import math
+
+    from scipy import stats
+
+    if sd is None and swarms > 1:
+        sd = (hi - lo) / (2 * stats.t.ppf(0.975, swarms - 1)) * math.sqrt(swarms)
+    se = sd / math.sqrt(swarms) if sd is not None and swarms > 1 else float("nan")
+    return dict(n_robots=n, source=source, instrument=instrument, swarms=swarms, estimate_mm_s=float(mean),
+                ci_lo=float(lo), ci_hi=float(hi), sd_mm_s=sd, se_mm_s=se, superseded=superseded)
+
+
+def gain_estimates(parts: dict, results_dir) -> pd.DataFrame:
+    """Every estimate of CPSO - PSO at iteration 49 the project has made, one row each with its swarms,
+    per-swarm SD, SE and 95 % interval: notebook 03's held-out simulator swarms (before the packing change)
+    and their re-run with today's clustering, notebook 13's tabulated swarms (atlas-v1, 400-robot pool)
+    and its simulator swarms, and amendment 2's parts that exist (tabulated with and without the replayed
+    spread, the simulator on fresh robots). Rows whose source is missing are left out."""
+    from pathlib import Path
+
+    from ..claimspec import arm_label
+    from ..statistics import t_interval
+
+    d = Path(results_dir)
+    rows = []
+    ho = d / "03_heldout.csv"
+    if ho.exists():
+        r = pd.read_csv(ho).set_index("check").loc["cpso_minus_pso_sign"]
+        rows.append(_row("notebook 03 held-out (old clustering)", "simulator, fresh robots", 200, 5, r.value, r.ci_lo,
+                         r.ci_hi, superseded=(d / "15_heldout_rerun.csv").exists()))
+    rr = d / "15_heldout_rerun.csv"
+    if rr.exists():
+        r = pd.read_csv(rr).set_index("check").loc["cpso_minus_pso_sign"]
+        rows.append(_row("notebook 03 held-out, re-run (today's clustering)", "simulator, fresh robots", 200, 5,
+                         r.rerun_value, r.ci_lo, r.ci_hi))
+    f = d / "13_fig10_differences.csv"
+    if f.exists():
+        t = pd.read_csv(f)
+        for r in t[(t["metric"] == "mean_speed_mm_s") & (t["iteration"].astype(str) == "last")].itertuples():
+            size, _, tag = str(r.a).split("@")[1].partition(" ")
+            what = "simulator, fresh robots" if tag == "simulator" else "tabulated atlas-v1 (400-robot pool)"
+            rows.append(_row("notebook 13", what, int(size), int(r.n_seeds), r.mean_diff, r.ci_lo, r.ci_hi))
+    for n in (200, 50):
+        for part, what, tag in ((f"central_{n}", "tabulated atlas-v2, spread replayed (registered)", ""),
+                                (f"central_{n}_nospread", "tabulated atlas-v2, no spread", ""),
+                                (f"simulated_{n}", "simulator, fresh robots", " simulator")):
+            t = parts.get(part)
+            if t is None:
+                continue
+            dif = P._per_seed(t, arm_label("cpso", n, tag), P.LAST) - P._per_seed(t, arm_label("pso", n, tag), P.LAST)
+            dif = dif.dropna().to_numpy()
+            m, lo, hi = t_interval(dif)
+            rows.append(_row(f"amendment 2 ({part})", what, n, dif.size, m, lo, hi, float(dif.std(ddof=1))))
+    return pd.DataFrame(rows)
+
+
+def gain_consistency(estimates: pd.DataFrame) -> pd.DataFrame:
+    """Are the estimates of :func:`gain_estimates` of one swarm size one effect seen through chance?
+    Per size: Cochran's Q over its rows that are not superseded (weights 1 / SE^2; chi-square with rows - 1 df) and, per row against
+    the registered tabulated estimate when it exists, the difference with its normal 95 % interval and the
+    two-sided chi-square p of the row's per-swarm SD given the registered SD. Descriptive: the rows are not
+    all independent of each other, and none of this is a registered test."""
+    import numpy as np
+    from scipy import stats
+
+    out = []
+    for n, g in estimates.groupby("n_robots", sort=False):
+        g = g[g["se_mm_s"] > 0]
+        use = g[~g["superseded"].astype(bool)]
+        w = 1.0 / use["se_mm_s"].to_numpy() ** 2
+        m = use["estimate_mm_s"].to_numpy()
+        pooled = float(np.sum(w * m) / np.sum(w))
+        q = float(np.sum(w * (m - pooled) ** 2))
+        p_q = float(stats.chi2.sf(q, len(use) - 1)) if len(use) > 1 else float("nan")
+        ref = g[g["source"] == f"amendment 2 (central_{n})"]
+        for r in g.itertuples():
+            row = dict(n_robots=n, source=r.source, instrument=r.instrument, swarms=r.swarms,
+                       estimate_mm_s=r.estimate_mm_s, sd_mm_s=r.sd_mm_s, superseded=bool(r.superseded), cochran_q=q,
+                       q_df=len(use) - 1, p_q=p_q)
+            if not ref.empty and r.source != ref["source"].iloc[0]:
+                rf = ref.iloc[0]
+                diff = r.estimate_mm_s - rf.estimate_mm_s
+                half = stats.norm.ppf(0.975) * float(np.hypot(r.se_mm_s, rf.se_mm_s))
+                x = (r.swarms - 1) * r.sd_mm_s ** 2 / rf.sd_mm_s ** 2
+                cdf = float(stats.chi2.cdf(x, r.swarms - 1))
+                row.update(minus_registered_mm_s=diff, lo=diff - half, hi=diff + half, sd_ratio=r.sd_mm_s / rf.sd_mm_s,
+                           p_sd=min(1.0, 2 * min(cdf, 1 - cdf)))
+            out.append(row)
+    return pd.DataFrame(out)
