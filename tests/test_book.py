@@ -105,10 +105,16 @@ def test_the_powered_verdict_answers_once_judged():
     pending = pd.DataFrame({"claim": ["cpso_gain_fig10"] * 2, "size": [200, 50], "verdict": ["not judged"] * 2,
                             "ours": ["-"] * 2})
     assert "not judged yet" in answer_summary(claims, pending)["lines"][2]
-    done = pending.assign(verdict=["contradicted", "equivalent"], ours=["CPSO - pso -0.150 [-0.21, -0.09]", "x"])
+    done = pending.assign(verdict=["contradicted", "equivalent"], ours=["CPSO - pso -0.150 [-0.21, -0.09]", "x"],
+                          estimate=[-0.15, 0.02], ci_lo=[-0.21, -0.05], ci_hi=[-0.09, 0.09])
     line = answer_summary(claims, done)["lines"][2]
     assert line.startswith("Does CPSO beat PSO? Amendment 2's powered test (notebook 15): contradicted at 200 robots")
     assert "equivalent at 50 robots" in line and "not judged" not in line
+    assert "rules out the paper's +0.15 mm/s and any gain above -0.09 mm/s" in line
+    assert "any gain above +0.09 mm/s" in line
+    up = done.assign(verdict="reproduced", ci_lo=[0.05, -0.01], ci_hi=[0.25, 0.3])
+    line = answer_summary(claims, up)["lines"][2]
+    assert "rules out no gain (and any gain below +0.05 mm/s)" in line and "holds both 0 and the paper's" in line
     assert answer_summary(claims)["lines"][2] == answer_summary(claims, None)["lines"][2]
 
 

@@ -194,9 +194,17 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) ->
                    " the powered test of amendment 2 (data/claims.toml) decides it")
         answer += "." if judged is None or not judged.empty else (
             " (notebook 15); it is not judged yet: its registered runs wait for the 1600-robot atlas-v2 pool.")
+    def _rules_out(r):
+        lo, hi = float(r.ci_lo), float(r.ci_hi)
+        if hi < paper:
+            return f"its 95 % CI rules out the paper's +{paper:g} mm/s and any gain above {hi:+.2f} mm/s"
+        if lo > 0.0:
+            return f"its 95 % CI rules out no gain (and any gain below {lo:+.2f} mm/s)"
+        return f"its 95 % CI holds both 0 and the paper's +{paper:g} mm/s"
+
     if judged is not None and not judged.empty:  # the test registered to decide it answers
         answer = ("Does CPSO beat PSO? Amendment 2's powered test (notebook 15): "
-                  + "; ".join(f"{r.verdict} at {r.size} robots, {r.ours}" for r in judged.itertuples())
+                  + "; ".join(f"{r.verdict} at {r.size} robots, {r.ours}: {_rules_out(r)}" for r in judged.itertuples())
                   + ". Notebook 13's 20-swarm estimates: " + "; ".join(_g(r) for r in rows) + ".")
     lines = [
         f"Reproduced ({len(reproduced)} of {len(by_claim)} confirmatory claims): {'; '.join(reproduced) or 'none'}.",
