@@ -1,6 +1,7 @@
 """The book (tools/make_book.py, Jupyter Book 1): built from the committed notebooks, its landing page
 opens with the answer and a figure in a real headless browser, and every internal link resolves."""
 
+import html
 import os
 import re
 import shutil
@@ -64,8 +65,8 @@ def test_landing_page_states_the_answer_from_the_verdicts(book):
     text = (book / "index.html").read_text()
     s = answer_from(ROOT / "data" / "results")
     for line in s["lines"]:
-        assert line.split(":")[0] in text
-    assert "13_fig10_bands.png" in text and "<details>" in text and 'class="badge"' in text
+        assert html.escape(line.split(":")[0]) in text
+    assert re.search(r"1[35]_fig10_(bands|powered)\.png", text) and "<details>" in text and 'class="badge"' in text
 
 
 @pytest.mark.skipif(CHROMIUM is None and os.environ.get("HEXLIB_REQUIRE_BROWSER") != "1",
@@ -77,7 +78,7 @@ def test_first_screen_holds_the_answer_and_a_figure(book, tmp_path):
     probe = tmp_path / "probe.html"
     index = (book / "index.html").read_text()
     script = """<script>window.addEventListener('load', () => {
-      const a = document.querySelector('.answer'), f = document.querySelector('img[src*="13_fig10_bands"]');
+      const a = document.querySelector('.answer'), f = document.querySelector('img[src*="_fig10_"]');
       document.title = 'TOPS ' + (a ? a.getBoundingClientRect().top : -1) + ' ' + (f ? f.getBoundingClientRect().top : -1)
         + ' ' + (f && f.complete ? f.naturalWidth : 0);
     });</script>"""
@@ -108,13 +109,17 @@ def test_the_powered_verdict_answers_once_judged():
     done = pending.assign(verdict=["contradicted", "equivalent"], ours=["CPSO - pso -0.150 [-0.21, -0.09]", "x"],
                           estimate=[-0.15, 0.02], ci_lo=[-0.21, -0.05], ci_hi=[-0.09, 0.09])
     line = answer_summary(claims, done)["lines"][2]
-    assert line.startswith("Does CPSO beat PSO? Amendment 2's powered test (notebook 15): contradicted at 200 robots")
-    assert "equivalent at 50 robots" in line and "not judged" not in line
-    assert "rules out the paper's +0.15 mm/s and any gain above -0.09 mm/s" in line
-    assert "any gain above +0.09 mm/s" in line
+    assert line.startswith("Does CPSO beat PSO? It depends on the swarm size (amendment 2's powered test, notebook 15): "
+                           "contradicted at 200 robots, CPSO - PSO -0.15 [-0.21, -0.09] mm/s (the CI rules out the "
+                           "paper's +0.15 mm/s and any gain above -0.09)")
+    assert "equivalent at 50 robots" in line and "not judged" not in line and "any gain above +0.09" in line
     up = done.assign(verdict="reproduced", ci_lo=[0.05, -0.01], ci_hi=[0.25, 0.3])
     line = answer_summary(claims, up)["lines"][2]
-    assert "rules out no gain (and any gain below +0.05 mm/s)" in line and "holds both 0 and the paper's" in line
+    assert line.startswith("Does CPSO beat PSO? Yes ")
+    assert "rules out no gain and any gain below +0.05" in line and "holds both 0 and the paper's" in line
+    no = done.assign(verdict="contradicted", ours=["CPSO - pso -0.150 [-0.21, -0.09] mm/s over 710 swarms", "x"])
+    assert "No, CPSO ends slower" in answer_summary(claims, no)["lines"][2]
+    assert "[-0.21, -0.09] mm/s over 710 swarms (the CI" in answer_summary(claims, no)["lines"][2]
     assert answer_summary(claims)["lines"][2] == answer_summary(claims, None)["lines"][2]
 
 
@@ -236,3 +241,26 @@ def test_amendment2_verdict_lines_and_notebook02_summary(tmp_path):
     assert "both fall with speed, as the paper's remark says" in short[1] and "60.0 % of the robots are slow" in short[0]
     first = first_trial_lines(None, counts, [1, 2, 3], [1, 2, 3.5], [280.0, 280.0, 900.0], 2.0, 5.0, 3.55, n_settings=4)
     assert "most of the swarm is slow: 6 of the 10 robots" in first[0] and "best-of-4-settings mean is above it" in first[2]
+
+
+def test_the_answer_takes_amendment2_verdicts_where_it_has_them():
+    """A claim amendment 2 judged again counts by its powered verdict (tagged); its new claims get a line."""
+    from hexlib.book.claims import answer_summary
+
+    claims = pd.read_csv(ROOT / "data" / "results" / "13_claims.csv")
+    conf = claims[claims["role"] == "confirmatory"].drop_duplicates("claim").set_index("claim")["claim_verdict"]
+    assert conf["more_robots_fewer_iterations"] != "reproduced"  # the override below changes something
+    powered = pd.DataFrame({"claim": ["more_robots_fewer_iterations", "pso_faster_than_sa", "cpso_no_extra_time",
+                                      "diversity_hurts_pso"],
+                            "size": ["10-200", 50, 200, 50],
+                            "verdict": ["reproduced", "reproduced", "not shown", "not judged"], "ours": ["-"] * 4})
+    s = answer_summary(claims, powered)
+    n_rep = int((conf == "reproduced").sum()) + 1
+    assert s["lines"][0].startswith(f"Reproduced ({n_rep} of {len(conf)} confirmatory claims; 1 judged with power "
+                                    "in notebook 15)")
+    assert "more robots need fewer iterations (amendment 2)" in s["lines"][0]
+    assert s["counts"]["reproduced"] == n_rep and sum(s["counts"].values()) == len(conf)
+    assert s["lines"][3] == ("Amendment 2's new claims (2, notebook 15): Reproduced (1): PSO converges much faster "
+                             "than SA. Not shown (1): CPSO converges as fast as PSO.")
+    # a row not judged changes nothing: diversity keeps notebook 13's verdict, untagged
+    assert "(amendment 2)" not in s["titles"]["diversity_hurts_pso"]

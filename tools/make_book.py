@@ -42,17 +42,32 @@ def _title(nb_path: Path) -> str:
     return nb_path.stem
 
 
+def landing_figure() -> tuple[str, str]:
+    """The Fig. 10 the landing page shows, with its caption: amendment 2's registered swarms (notebook 15)
+    once they exist, else notebook 13's 20 swarms per size."""
+    from hexlib import powered
+
+    if (FIGURES / "15_fig10_powered.png").exists():
+        n200, n50 = len(powered.PARTS["central_200"].seeds), len(powered.PARTS["central_50"].seeds)
+        return "15_fig10_powered.png", (
+            "PSO and CPSO at the paper's Fig. 10 setting (Table I weights, 50 iterations, identical starts) over "
+            f"amendment 2's registered swarms, {n200} of 200 robots and {n50} of 50 (tabulated robots of the "
+            "1600-robot atlas-v2 pool): mean with its 95 % t band, and the paper's 3.55 and 3.7 mm/s where it reads "
+            "its curves (notebook 15).")
+    return "13_fig10_bands.png", (
+        "PSO and CPSO at the paper's Fig. 10 setting (Table I weights, 50 iterations, identical starts): mean over "
+        "20 swarms of tabulated robots with 95 % t bands, and (dashed) 5 swarms of 200 fresh robots with the "
+        "simulator in the loop (notebook 13). Dotted: the paper's 3.55 and 3.7 mm/s.")
+
+
 def landing_page(claims: pd.DataFrame, notebooks: list[Path]) -> str:
     from hexlib.book.claims import answer_from, answer_html, badge_html, claim_titles
 
+    name, caption = landing_figure()
     out = ["# hexswarm: the answer first", "", answer_html(answer_from(RESULTS)), "",
-            "```{figure} figures/13_fig10_bands.png",
+            f"```{{figure}} figures/{name}",
             ":alt: PSO and CPSO swarm mean speed per iteration at 200 and 50 robots, with 95 % bands",
-            ":width: 100%", "",
-            "PSO and CPSO at the paper's Fig. 10 setting (Table I weights, 50 iterations, identical starts): mean over "
-            "20 swarms of tabulated robots with 95 % t bands, and (dashed) 5 swarms of 200 fresh robots with the "
-            "simulator in the loop (notebook 13). Dotted: the paper's 3.55 and 3.7 mm/s.",
-            "```", "",
+            ":width: 100%", "", caption, "```", "",
             "## Every claim, by its frozen rule", "",
             "One row per claim and swarm size; the rule is the one committed in `data/claims.toml` before the runs "
             "that judge it (open a row's rule). The analysis is in [notebook 13](notebooks/13_claims.ipynb).", "",
@@ -87,7 +102,8 @@ def write_source(src: Path, notebook_dir: Path) -> list[Path]:
         raise SystemExit(f"no notebooks NN_*.ipynb in {notebook_dir}")
     for p in notebooks:
         shutil.copy2(p, src / "notebooks" / p.name)
-    shutil.copy2(FIGURES / "13_fig10_bands.png", src / "figures" / "13_fig10_bands.png")
+    name = landing_figure()[0]
+    shutil.copy2(FIGURES / name, src / "figures" / name)
     from hexlib.book.claims import ANSWER_CSS
 
     (src / "_static" / "verdicts.css").write_text(ANSWER_CSS.lstrip() + CSS.lstrip())

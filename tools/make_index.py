@@ -94,13 +94,15 @@ def _answer_html(html_dir: Path) -> str:
     if summary is None:
         return "<p><em>No verdicts yet: run make reproduce (notebook 13).</em></p>"
     answer = answer_html(summary)
-    fig = ROOT / "figures" / "13_fig10_bands.png"
+    # amendment 2's registered swarms (notebook 15) once they exist, else notebook 13's 20 per size
+    fig = next((f for f in (ROOT / "figures" / "15_fig10_powered.png", ROOT / "figures" / "13_fig10_bands.png")
+                if f.exists()), None)
     img = ""
-    if fig.exists():
+    if fig is not None:
         (html_dir / "figures").mkdir(parents=True, exist_ok=True)
         shutil.copy2(fig, html_dir / "figures" / fig.name)
-        img = ('<p><img src="figures/13_fig10_bands.png" style="max-width:100%" alt="PSO and CPSO swarm mean speed '
-               'per iteration at 200 and 50 robots with 95 % bands (notebook 13)"></p>')
+        img = (f'<p><img src="figures/{fig.name}" style="max-width:100%" alt="PSO and CPSO swarm mean speed '
+               f'per iteration at 200 and 50 robots with 95 % bands (notebook {fig.name[:2]})"></p>')
     book = html_dir.parent / "book" / "_build" / "html" / "index.html"
     link = (f'The <a href="{os.path.relpath(book, html_dir)}">book</a> holds every notebook.' if book.exists() else "")
     return f"{answer}{'<p>' + link + '</p>' if link else ''}{img}"

@@ -158,9 +158,14 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) ->
     ``powered``: notebook 15's verdicts (``15_verdicts.csv``, amendment 2); once its central claim is
     judged, that verdict answers the CPSO question (it was registered to decide it)."""
     conf = claims[claims["role"] == "confirmatory"]
-    by_claim = conf.drop_duplicates("claim").set_index("claim")["claim_verdict"]
+    by_claim = conf.drop_duplicates("claim").set_index("claim")["claim_verdict"].copy()
     titles = claim_titles()
     title = {c: titles.get(c, c.replace("_", " ")) for c in by_claim.index}
+    a2 = _powered_claim_verdicts(powered)
+    newer = [c for c in by_claim.index if c in a2]  # amendment 2 registered these again, with power
+    for c in newer:
+        by_claim[c] = a2[c]
+        title[c] += " (amendment 2)"
     reproduced = [title[c] for c, v in by_claim.items() if v == "reproduced"]
     contradicted = [title[c] for c, v in by_claim.items() if v == "contradicted"]
     other = [title[c] for c, v in by_claim.items() if v not in ("reproduced", "contradicted")]
@@ -194,26 +199,67 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) ->
                    " the powered test of amendment 2 (data/claims.toml) decides it")
         answer += "." if judged is None or not judged.empty else (
             " (notebook 15); it is not judged yet: its registered runs wait for the 1600-robot atlas-v2 pool.")
+
     def _rules_out(r):
         lo, hi = float(r.ci_lo), float(r.ci_hi)
         if hi < paper:
-            return f"its 95 % CI rules out the paper's +{paper:g} mm/s and any gain above {hi:+.2f} mm/s"
+            return f"rules out the paper's +{paper:g} mm/s and any gain above {hi:+.2f}"
         if lo > 0.0:
-            return f"its 95 % CI rules out no gain (and any gain below {lo:+.2f} mm/s)"
-        return f"its 95 % CI holds both 0 and the paper's +{paper:g} mm/s"
+            return f"rules out no gain and any gain below {lo:+.2f}"
+        return f"holds both 0 and the paper's +{paper:g} mm/s"
 
     if judged is not None and not judged.empty:  # the test registered to decide it answers
-        answer = ("Does CPSO beat PSO? Amendment 2's powered test (notebook 15): "
-                  + "; ".join(f"{r.verdict} at {r.size} robots, {r.ours}: {_rules_out(r)}" for r in judged.itertuples())
-                  + ". Notebook 13's 20-swarm estimates: " + "; ".join(_g(r) for r in rows) + ".")
+        import re
+
+        words = {"contradicted": "No, CPSO ends slower", "reproduced": "Yes", "inconclusive": "Undecided",
+                 "equivalent": f"Not by more than the +-{paper:g} mm/s margin"}
+        vs = set(judged["verdict"])
+        head = words.get(vs.pop(), "Undecided") if len(vs) == 1 else "It depends on the swarm size"
+
+        def _one(r):
+            n = re.search(r"over (\d+) swarms", str(r.ours))
+            return (f"{r.verdict} at {r.size} robots, CPSO - PSO {float(r.estimate):+.2f} [{float(r.ci_lo):+.2f}, "
+                    f"{float(r.ci_hi):+.2f}] mm/s" + (f" over {n.group(1)} swarms" if n else "")
+                    + f" (the CI {_rules_out(r)})")
+
+        answer = (f"Does CPSO beat PSO? {head} (amendment 2's powered test, notebook 15): "
+                  + "; ".join(_one(r) for r in judged.itertuples()) + ".")
+    where = f"; {len(newer)} judged with power in notebook 15" if newer else ""
     lines = [
-        f"Reproduced ({len(reproduced)} of {len(by_claim)} confirmatory claims): {'; '.join(reproduced) or 'none'}.",
+        f"Reproduced ({len(reproduced)} of {len(by_claim)} confirmatory claims{where}): {'; '.join(reproduced) or 'none'}.",
         f"Not reproduced ({len(contradicted) + len(other)}): contradicted, {'; '.join(contradicted) or 'none'}; "
         f"not reproduced or not shown, {'; '.join(other) or 'none'}.",
         answer,
     ]
-    counts = conf.drop_duplicates("claim")["claim_verdict"].value_counts().to_dict()
+    added = {c: v for c, v in a2.items() if c not in by_claim.index}
+    if added:  # the statements amendment 2 gave a rule for the first time
+        a2_titles = amendment2_claim_titles()
+        by_verdict = {}
+        for c, v in added.items():
+            by_verdict.setdefault(v, []).append(a2_titles.get(c, c.replace("_", " ")))
+        order = sorted(by_verdict, key=lambda v: (v != "reproduced", v != "contradicted", v))
+        lines.append(f"Amendment 2's new claims ({len(added)}, notebook 15): "
+                     + " ".join(f"{v.capitalize()} ({len(by_verdict[v])}): {'; '.join(by_verdict[v])}." for v in order))
+    counts = by_claim.value_counts().to_dict()
     return {"lines": lines, "counts": counts, "gain": rows, "titles": title}
+
+
+def _powered_claim_verdicts(powered: pd.DataFrame | None) -> dict[str, str]:
+    """One verdict per claim judged in notebook 15's table: the verdict of its rows when they agree (the
+    central claim has one row per swarm size), else "not reproduced"; rows not judged are left out."""
+    if powered is None:
+        return {}
+    out = {}
+    for c, g in powered[powered["verdict"] != "not judged"].groupby("claim", sort=False):
+        vs = set(g["verdict"])
+        out[c] = vs.pop() if len(vs) == 1 else "not reproduced"
+    return out
+
+
+def amendment2_claim_titles() -> dict[str, str]:
+    """A short name per claim of ``[amendment_2.claims]``: its ``where`` after the section reference."""
+    a2 = load_claims()["amendment_2"]["claims"]
+    return {c: str(spec["where"]).split(": ", 1)[-1] for c, spec in a2.items() if isinstance(spec, dict) and "where" in spec}
 
 
 def amendment2_verdict_lines(results_dir, claims) -> list[str]:
