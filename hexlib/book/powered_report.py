@@ -11,7 +11,7 @@ import pandas as pd
 from .. import powered as P
 
 __all__ = ["registration_lines", "parts_table", "heldout_rerun_table", "central_figure", "verdict_lines", "level_table",
-           "fig10_powered", "gain_estimates", "gain_consistency"]
+           "fig10_powered", "gain_estimates", "gain_consistency", "gain_reading_lines"]
 
 
 def registration_lines(claims: dict) -> list[str]:
@@ -245,3 +245,48 @@ def gain_consistency(estimates: pd.DataFrame) -> pd.DataFrame:
                            p_sd=min(1.0, 2 * min(cdf, 1 - cdf)))
             out.append(row)
     return pd.DataFrame(out)
+
+
+def _q(est, se):
+    import numpy as np
+    from scipy import stats
+
+    w = 1.0 / np.asarray(se) ** 2
+    m = np.asarray(est)
+    q = float(np.sum(w * (m - np.sum(w * m) / np.sum(w)) ** 2))
+    return q, float(stats.chi2.sf(q, len(m) - 1)) if len(m) > 1 else float("nan")
+
+
+def gain_reading_lines(consistency: pd.DataFrame) -> list[str]:
+    """The reading of :func:`gain_consistency`, generated from its numbers: per swarm size the registered
+    estimate, each other estimate's distance from it (and its SD's), Cochran's Q, and the row whose
+    removal lowers Q most with the Q that is left."""
+    import numpy as np
+
+    out = []
+    for n, g in consistency.groupby("n_robots", sort=False):
+        ref = g[g["source"] == f"amendment 2 (central_{n})"]
+        if ref.empty:
+            out.append(f"{n} robots: no registered estimate yet (central_{n} is missing).")
+            continue
+        rf = ref.iloc[0]
+        out.append(f"{n} robots: the registered estimate is {rf.estimate_mm_s:+.3f} mm/s over {rf.swarms} swarms "
+                   f"(per-swarm SD {rf.sd_mm_s:.2f} mm/s).")
+        for r in g[g["source"] != rf.source].itertuples():
+            tag = " (superseded by its re-run)" if r.superseded else ""
+            where = "inside" if r.lo <= 0 <= r.hi else "outside"
+            out.append(f"  {r.source}{tag}, {r.instrument}, {r.swarms} swarms: {r.estimate_mm_s:+.2f} mm/s, "
+                       f"{r.minus_registered_mm_s:+.2f} [{r.lo:+.2f}, {r.hi:+.2f}] from the registered estimate "
+                       f"(0 {where} the interval); SD {r.sd_ratio:.2f} x the registered one (chi-square p {r.p_sd:.2g}).")
+        use = g[~g["superseded"].astype(bool)]
+        se = (use["sd_mm_s"] / np.sqrt(use["swarms"])).to_numpy()
+        est = use["estimate_mm_s"].to_numpy()
+        q, p = _q(est, se)
+        line = f"  Cochran's Q over the {len(use)} current estimates: {q:.1f} on {len(use) - 1} df (p {p:.2g})"
+        if len(use) > 2:
+            drops = [(_q(np.delete(est, k), np.delete(se, k)), use["source"].iloc[k], use["instrument"].iloc[k])
+                     for k in range(len(use))]
+            (q2, p2), src, ins = min(drops, key=lambda t: t[0][0])
+            line += f"; without {src} ({ins}) {q2:.1f} on {len(use) - 2} df (p {p2:.2g})"
+        out.append(line + ".")
+    return out
