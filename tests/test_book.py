@@ -226,12 +226,21 @@ def test_amendment2_verdict_lines_and_notebook02_summary(tmp_path):
                   dict(claim="cpso_gain_fig10", size=50, verdict="not judged", ours="b"),
                   dict(claim="feature_tracks_speed", size=400, verdict="contradicted", ours="c")]).to_csv(
         tmp_path / "15_verdicts.csv", index=False)
-    pd.DataFrame([dict(claim="cpso_gain_fig10", n_units=710), dict(claim="feature_tracks_speed", n_units=400)]).to_csv(
+    pd.DataFrame([dict(test="cpso_gain_fig10@200", claim="cpso_gain_fig10", n_units=710),
+                  dict(test="cpso_gain_fig10@50", claim="cpso_gain_fig10", n_units=520),
+                  dict(test="feature_tracks_speed", claim="feature_tracks_speed", n_units=400)]).to_csv(
         tmp_path / "15_family.csv", index=False)
     lines = amendment2_verdict_lines(tmp_path, ["cpso_gain_fig10", "feature_tracks_speed"])
     assert lines == ["Notebook 15 (amendment 2), cpso_gain_fig10 (200): inconclusive (a; 710 independent units).",
                      "Notebook 15 (amendment 2), cpso_gain_fig10 (50): not judged (b).",
                      "Notebook 15 (amendment 2), feature_tracks_speed (400): contradicted (c; 400 independent units)."]
+    # each size its own units; a row of both sizes names both
+    pd.DataFrame([dict(claim="cpso_gain_fig10", size=50, verdict="contradicted", ours="d"),
+                  dict(claim="cpso_gain_fig10", size="200, 50", verdict="not reproduced", ours="e")]).to_csv(
+        tmp_path / "15_verdicts.csv", index=False)
+    assert amendment2_verdict_lines(tmp_path, ["cpso_gain_fig10"]) == [
+        "Notebook 15 (amendment 2), cpso_gain_fig10 (50): contradicted (d; 520 independent units).",
+        "Notebook 15 (amendment 2), cpso_gain_fig10 (200, 50): not reproduced (e; 710 and 520 independent units)."]
     corr = pd.DataFrame([dict(trials="all trials", quantity=q, n=10, spearman_rho=r, p_value=p)
                          for q, r, p in (("variability_z_um", -0.5, 1e-4), ("rel_variability_z", -0.3, 1e-3))])
     counts = pd.DataFrame({"slow": [6, 2], "medium": [3, 3], "fast": [1, 5], "mean speed (mm/s)": [1.5, 4.0],

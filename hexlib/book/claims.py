@@ -271,11 +271,22 @@ def amendment2_verdict_lines(results_dir, claims) -> list[str]:
     if not path.exists():
         return ["Notebook 15 judges these statements with the registered runs of amendment 2 (run it for the verdicts)."]
     table = pd.read_csv(path)
-    units = pd.read_csv(fam).groupby("claim")["n_units"].max().to_dict() if fam.exists() else {}
+    family = pd.read_csv(fam) if fam.exists() else pd.DataFrame(columns=["test", "claim", "n_units"])
+
+    def units(claim, size) -> str:
+        """The independent units of the family tests behind one verdict row (a test named ...@N belongs
+        to swarm size N)."""
+        g = family[family["claim"] == claim]
+        if "test" in g and g["test"].astype(str).str.contains("@").any():
+            sizes = {x.strip() for x in str(size).split(",")}
+            g = g[g["test"].astype(str).map(lambda t: "@" not in t or t.rsplit("@", 1)[1] in sizes)]
+        ns = sorted({int(n) for n in g["n_units"] if n and n == n}, reverse=True)
+        return " and ".join(map(str, ns))
+
     out = []
     for c in claims:
         for r in table[table["claim"] == c].itertuples():
-            n = units.get(c, 0)
+            n = units(c, r.size)
             out.append(f"Notebook 15 (amendment 2), {c} ({r.size}): {r.verdict} ({r.ours}"
                        + (f"; {n} independent units" if r.verdict != "not judged" and n else "") + ").")
     return out
