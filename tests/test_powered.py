@@ -296,19 +296,19 @@ def test_gain_estimates_and_their_consistency(tmp_path):
 
 
 def test_gain_reading_lines_follow_the_numbers():
-    from hexlib.book.powered_report import gain_reading_lines
+    from hexlib.book.powered_report import gain_consistency, gain_reading_lines
 
-    rows = [dict(n_robots=200, source="amendment 2 (central_200)", instrument="tab", swarms=700, estimate_mm_s=-0.2,
-                 sd_mm_s=0.9, superseded=False),
-            dict(n_robots=200, source="notebook 13", instrument="sim", swarms=5, estimate_mm_s=-0.7, sd_mm_s=0.2,
-                 superseded=False, minus_registered_mm_s=-0.5, lo=-0.7, hi=-0.3, sd_ratio=0.22, p_sd=0.009),
-            dict(n_robots=200, source="old", instrument="sim", swarms=5, estimate_mm_s=0.1, sd_mm_s=0.8,
-                 superseded=True, minus_registered_mm_s=0.3, lo=-0.4, hi=1.0, sd_ratio=0.9, p_sd=0.9),
-            dict(n_robots=200, source="nospread", instrument="tab", swarms=700, estimate_mm_s=-0.1, sd_mm_s=0.9,
-                 superseded=False, minus_registered_mm_s=0.1, lo=0.01, hi=0.2, sd_ratio=1.0, p_sd=0.5)]
-    lines = gain_reading_lines(pd.DataFrame(rows))
+    def row(source, instrument, swarms, est, sd, superseded=False):
+        return dict(n_robots=200, source=source, instrument=instrument, swarms=swarms, estimate_mm_s=est,
+                    ci_lo=np.nan, ci_hi=np.nan, sd_mm_s=sd, se_mm_s=sd / np.sqrt(swarms), superseded=superseded)
+
+    est_rows = [row("amendment 2 (central_200)", "tab", 700, -0.2, 0.9), row("notebook 13", "sim", 5, -0.7, 0.2),
+                row("old", "sim", 5, 0.1, 0.8, superseded=True), row("nospread", "tab", 700, -0.1, 0.9)]
+    table = gain_consistency(pd.DataFrame(est_rows))
+    lines = gain_reading_lines(table)
     assert lines[0] == "200 robots: the registered estimate is -0.200 mm/s over 700 swarms (per-swarm SD 0.90 mm/s)."
-    assert "-0.50 [-0.70, -0.30] from the registered estimate (0 outside the interval)" in lines[1]
+    half = 1.959964 * np.hypot(0.2 / np.sqrt(5), 0.9 / np.sqrt(700))
+    assert f"-0.50 [{-0.5 - half:+.2f}, {-0.5 + half:+.2f}] from the registered estimate (0 outside the interval)" in lines[1]
     assert "(superseded by its re-run)" in lines[2] and "(0 inside the interval)" in lines[2]
     # Q over the three current rows, and the row whose removal lowers it most is notebook 13's
     se = np.array([0.9 / np.sqrt(700), 0.2 / np.sqrt(5), 0.9 / np.sqrt(700)])
@@ -317,4 +317,4 @@ def test_gain_reading_lines_follow_the_numbers():
     q = np.sum(w * (est - np.sum(w * est) / np.sum(w)) ** 2)
     assert lines[-1].startswith(f"  Cochran's Q over the 3 current estimates: {q:.1f} on 2 df")
     assert "without notebook 13 (sim)" in lines[-1]
-    assert gain_reading_lines(pd.DataFrame(rows[1:2]))[0].startswith("200 robots: no registered estimate yet")
+    assert gain_reading_lines(table.iloc[1:2])[0].startswith("200 robots: no registered estimate yet")

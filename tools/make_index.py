@@ -94,11 +94,12 @@ def _answer_html(html_dir: Path) -> str:
     if summary is None:
         return "<p><em>No verdicts yet: run make reproduce (notebook 13).</em></p>"
     answer = answer_html(summary)
-    # amendment 2's registered swarms (notebook 15) once they exist, else notebook 13's 20 per size
-    fig = next((f for f in (ROOT / "figures" / "15_fig10_powered.png", ROOT / "figures" / "13_fig10_bands.png")
-                if f.exists()), None)
+    sys.path.insert(0, str(ROOT / "tools"))
+    from make_book import landing_figure  # one choice of Fig. 10 for the book and the dashboard
+
+    fig = ROOT / "figures" / landing_figure()[0]
     img = ""
-    if fig is not None:
+    if fig.exists():
         (html_dir / "figures").mkdir(parents=True, exist_ok=True)
         shutil.copy2(fig, html_dir / "figures" / fig.name)
         img = (f'<p><img src="figures/{fig.name}" style="max-width:100%" alt="PSO and CPSO swarm mean speed '

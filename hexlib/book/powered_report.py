@@ -225,11 +225,7 @@ def gain_consistency(estimates: pd.DataFrame) -> pd.DataFrame:
     for n, g in estimates.groupby("n_robots", sort=False):
         g = g[g["se_mm_s"] > 0]
         use = g[~g["superseded"].astype(bool)]
-        w = 1.0 / use["se_mm_s"].to_numpy() ** 2
-        m = use["estimate_mm_s"].to_numpy()
-        pooled = float(np.sum(w * m) / np.sum(w))
-        q = float(np.sum(w * (m - pooled) ** 2))
-        p_q = float(stats.chi2.sf(q, len(use) - 1)) if len(use) > 1 else float("nan")
+        q, p_q = _q(use["estimate_mm_s"].to_numpy(), use["se_mm_s"].to_numpy())
         ref = g[g["source"] == f"amendment 2 (central_{n})"]
         for r in g.itertuples():
             row = dict(n_robots=n, source=r.source, instrument=r.instrument, swarms=r.swarms,
@@ -279,11 +275,11 @@ def gain_reading_lines(consistency: pd.DataFrame) -> list[str]:
                        f"{r.minus_registered_mm_s:+.2f} [{r.lo:+.2f}, {r.hi:+.2f}] from the registered estimate "
                        f"(0 {where} the interval); SD {r.sd_ratio:.2f} x the registered one (chi-square p {r.p_sd:.2g}).")
         use = g[~g["superseded"].astype(bool)]
-        se = (use["sd_mm_s"] / np.sqrt(use["swarms"])).to_numpy()
-        est = use["estimate_mm_s"].to_numpy()
-        q, p = _q(est, se)
-        line = f"  Cochran's Q over the {len(use)} current estimates: {q:.1f} on {len(use) - 1} df (p {p:.2g})"
-        if len(use) > 2:
+        line = (f"  Cochran's Q over the {len(use)} current estimates: {rf.cochran_q:.1f} on {rf.q_df} df "
+                f"(p {rf.p_q:.2g})")
+        if len(use) > 2:  # leave one out: which estimate carries the heterogeneity
+            se = (use["sd_mm_s"] / np.sqrt(use["swarms"])).to_numpy()
+            est = use["estimate_mm_s"].to_numpy()
             drops = [(_q(np.delete(est, k), np.delete(se, k)), use["source"].iloc[k], use["instrument"].iloc[k])
                      for k in range(len(use))]
             (q2, p2), src, ins = min(drops, key=lambda t: t[0][0])
