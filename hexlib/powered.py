@@ -546,14 +546,19 @@ def _verdicts(tab, extra, parts, sp, margin, alpha, rng):
     rows = []
     row = {r.test: r for r in tab.itertuples()}
 
-    def put(claim, size, verdict, text, est=math.nan, lo=math.nan, hi=math.nan, p_holm=math.nan):
+    def put(claim, size, verdict, text, est=math.nan, lo=math.nan, hi=math.nan, p_holm=math.nan, n_units=None):
+        # n_units: the independent units (swarms, robots) the verdict rests on; None where a claim pools
+        # tests of different sizes (cpso_sensing_helps) or has not been judged
         rows.append(dict(claim=claim, size=size, verdict=verdict, ours=text, estimate=est, ci_lo=lo, ci_hi=hi,
-                         p_holm=p_holm))
+                         p_holm=p_holm, n_units=n_units))
+
+    def units(r):
+        return int(r.n_units) if r.judged else None
 
     for n in (200, 50):
         r = row[f"cpso_gain_fig10@{n}"]
         v = amendment2_verdict(extra[r.test], r.p_holm, margin=margin, alpha=alpha) if r.judged else "not judged"
-        put("cpso_gain_fig10", n, v, r.ours, r.estimate, r.ci_lo, r.ci_hi, r.p_holm)
+        put("cpso_gain_fig10", n, v, r.ours, r.estimate, r.ci_lo, r.ci_hi, r.p_holm, units(r))
     ctrl = [row[t] for t, c, _ in FAMILY_TESTS if c == "cpso_sensing_helps"]
     if all(r.judged for r in ctrl):  # [decisions.cpso_sensing_helps] per row, all_rows for the claim
         rule = sp["cpso_sensing_helps"].rule
@@ -565,32 +570,32 @@ def _verdicts(tab, extra, parts, sp, margin, alpha, rng):
     for claim in ("pso_vs_sa", "population_slight_gain"):
         r = row[claim]
         v = sp[claim].rule.verdict(r.estimate, r.ci_lo, r.ci_hi, r.p_holm) if r.judged else "not judged"
-        put(claim, 50, v, r.ours, r.estimate, r.ci_lo, r.ci_hi, r.p_holm)
+        put(claim, 50, v, r.ours, r.estimate, r.ci_lo, r.ci_hi, r.p_holm, units(r))
     r = row["more_robots_fewer_iterations"]
     v = (sp["more_robots_fewer_iterations"].rule.verdict(r.estimate, p_holm=r.p_holm, close=extra[r.test])
          if r.judged else "not judged")
-    put("more_robots_fewer_iterations", "10-200", v, r.ours, r.estimate, p_holm=r.p_holm)
+    put("more_robots_fewer_iterations", "10-200", v, r.ours, r.estimate, p_holm=r.p_holm, n_units=units(r))
     r = row["diversity_hurts_pso"]
     if r.judged:
         put("diversity_hurts_pso", 50, sp["diversity_hurts_pso"].rule.verdict(r.estimate, p_holm=r.p_holm), r.ours,
-            r.estimate, p_holm=r.p_holm)
+            r.estimate, p_holm=r.p_holm, n_units=units(r))
     else:
         put("diversity_hurts_pso", 50, "not judged", "the diversity part has not run (it reads the atlas-v2 pools "
             "d0.0, one robot, d0.5 and d2.0, 400 robots each, and d1.0, 1600: python -m hexlib.atlas_build status-v2)")
     r = row["individual_below_coordinated"]
     v = ("reproduced" if r.p_holm < alpha else "contradicted" if r.ci_hi < 0 else "not shown") if r.judged else "not judged"
-    put("individual_below_coordinated", 50, v, r.ours, r.estimate, r.ci_lo, r.ci_hi, r.p_holm)
+    put("individual_below_coordinated", 50, v, r.ours, r.estimate, r.ci_lo, r.ci_hi, r.p_holm, units(r))
     for claim, sign in (("variability_falls_with_speed", 1), ("feature_tracks_speed", -1)):
         r = row[claim]
         v = ("reproduced" if r.p_holm < alpha else "contradicted" if sign * r.estimate > 0 and extra[r.test] < alpha
              else "not shown") if r.judged else "not judged"
-        put(claim, FRESH["n_robots"], v, r.ours, r.estimate, p_holm=r.p_holm)
+        put(claim, FRESH["n_robots"], v, r.ours, r.estimate, p_holm=r.p_holm, n_units=units(r))
     r = row["cpso_no_extra_time (upper)"]
     if r.judged:
         d, p_lo, p_over = extra[r.test]
         v = "reproduced" if r.p_holm < alpha and p_lo < alpha else "contradicted" if p_over < alpha else "not shown"
         put("cpso_no_extra_time", 200, v, r.ours + f" (TOST +-2: lower p {p_lo:.3g}, upper p {r.p_raw:.3g}; "
-            f"p of > 2: {p_over:.3g})", r.estimate, r.ci_lo, r.ci_hi, r.p_holm)
+            f"p of > 2: {p_over:.3g})", r.estimate, r.ci_lo, r.ci_hi, r.p_holm, units(r))
     else:
         put("cpso_no_extra_time", 200, "not judged", "central_200 is missing")
     if "sa_pso" in parts:
@@ -602,10 +607,12 @@ def _verdicts(tab, extra, parts, sp, margin, alpha, rng):
         med = float(np.median(ratio))
         v = "reproduced" if med >= 2 and lo > 1 else "contradicted" if hi < 1 else "not shown"
         put("pso_faster_than_sa", 50, v, f"median ratio of settling trials SA / PSO {med:.2f} [{lo:.2f}, {hi:.2f}] "
-            f"over {ratio.size} swarms", med, lo, hi)
+            f"over {ratio.size} swarms", med, lo, hi, n_units=int(ratio.size))
     else:
         put("pso_faster_than_sa", 50, "not judged", "sa_pso is missing")
-    return pd.DataFrame(rows)
+    out = pd.DataFrame(rows)
+    out["n_units"] = out["n_units"].astype("Int64")
+    return out
 
 
 # ------------------------------------------------------------------------------------------------ CLI

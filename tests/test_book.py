@@ -117,9 +117,11 @@ def test_the_powered_verdict_answers_once_judged():
     line = answer_summary(claims, up)["lines"][2]
     assert line.startswith("Does CPSO beat PSO? Yes ")
     assert "rules out no gain and any gain below +0.05" in line and "holds both 0 and the paper's" in line
-    no = done.assign(verdict="contradicted", ours=["CPSO - pso -0.150 [-0.21, -0.09] mm/s over 710 swarms", "x"])
+    no = done.assign(verdict="contradicted", n_units=pd.array([710, None], dtype="Int64"))
     assert "No, CPSO ends slower" in answer_summary(claims, no)["lines"][2]
+    # the number of swarms comes from the table's n_units column, not from its text
     assert "[-0.21, -0.09] mm/s over 710 swarms (the CI" in answer_summary(claims, no)["lines"][2]
+    assert "over" not in answer_summary(claims, no)["lines"][2].split("50 robots")[1]
     assert answer_summary(claims)["lines"][2] == answer_summary(claims, None)["lines"][2]
 
 

@@ -318,3 +318,25 @@ def test_gain_reading_lines_follow_the_numbers():
     assert lines[-1].startswith(f"  Cochran's Q over the 3 current estimates: {q:.1f} on 2 df")
     assert "without notebook 13 (sim)" in lines[-1]
     assert gain_reading_lines(table.iloc[1:2])[0].startswith("200 robots: no registered estimate yet")
+
+
+def test_answer_lines_put_the_verdict_and_the_instrument_check_first(tmp_path):
+    """Notebook 15 opens with the central answer and, per size, the instrument check or what it waits for."""
+    from hexlib.book.powered_report import answer_lines
+
+    verdicts = pd.DataFrame([dict(claim="cpso_gain_fig10", size=200, verdict="contradicted", estimate=-0.2,
+                                  ci_lo=-0.26, ci_hi=-0.13, n_units=710, ours="-"),
+                             dict(claim="cpso_gain_fig10", size=50, verdict="not judged", estimate=float("nan"),
+                                  ci_lo=float("nan"), ci_hi=float("nan"), n_units=None, ours="-")])
+    instrument = pd.DataFrame([dict(n_robots=50, simulated_mm_s=0.5, simulated_swarms=20, tabulated_mm_s=-0.1,
+                                    tabulated_swarms=520, difference_mm_s=0.6, ci_lo=-0.06, ci_hi=1.25, agree=True)])
+    lines = answer_lines(verdicts, instrument, directory=tmp_path)
+    assert lines[0].startswith("Does CPSO beat PSO? No, CPSO ends slower") and "over 710 swarms" in lines[0]
+    assert "50 robots" not in lines[0]  # a size not judged yet is not answered
+    assert lines[1].startswith("Instrument check at 200 robots: waits for simulated_200 (0 of 10 chunks current")
+    assert lines[2] == ("Instrument check at 50 robots: the simulator's 20 swarms (+0.50 mm/s) and the 520 tabulated "
+                        "swarms (-0.10) agree by the registered Welch rule: difference +0.60 [-0.06, +1.25] mm/s.")
+    none = answer_lines(verdicts.assign(verdict="not judged"), instrument.iloc[:0], directory=tmp_path)
+    assert none[0].startswith("Does CPSO beat PSO? Not judged yet") and "waits for simulated_50" in none[2]
+    disagree = answer_lines(verdicts, instrument.assign(agree=False), directory=tmp_path)
+    assert "disagree by the registered Welch rule" in disagree[2]

@@ -151,6 +151,42 @@ VERDICT_COLOURS = {"reproduced": "#1a7f37", "not reproduced": "#9a6700", "not sh
                    "contradicted": "#cf222e", "reported": "#0969da", "equivalent": "#8250df", "inconclusive": "#6e7781"}
 
 
+def central_answer(powered: pd.DataFrame | None) -> str | None:
+    """The answer to "does CPSO beat PSO?" from amendment 2's verdicts (``15_verdicts.csv``): the
+    verdict at each judged size with its estimate, CI, swarms and what the CI rules out; None while
+    the central claim is not judged at any size (one text for the README, the book and notebook 15)."""
+    if powered is None:
+        return None
+    judged = powered[(powered["claim"] == "cpso_gain_fig10") & (powered["verdict"] != "not judged")]
+    if judged.empty:
+        return None
+    from ..paper import value
+
+    paper = round(value("fig10.cpso_mean_mm_s") - value("fig10.pso_mean_mm_s"), 6)
+
+    def _rules_out(r):
+        lo, hi = float(r.ci_lo), float(r.ci_hi)
+        if hi < paper:
+            return f"rules out the paper's +{paper:g} mm/s and any gain above {hi:+.2f}"
+        if lo > 0.0:
+            return f"rules out no gain and any gain below {lo:+.2f}"
+        return f"holds both 0 and the paper's +{paper:g} mm/s"
+
+    words = {"contradicted": "No, CPSO ends slower", "reproduced": "Yes", "inconclusive": "Undecided",
+             "equivalent": f"Not by more than the +-{paper:g} mm/s margin"}
+    vs = set(judged["verdict"])
+    head = words.get(vs.pop(), "Undecided") if len(vs) == 1 else "It depends on the swarm size"
+
+    def _one(r):
+        n = getattr(r, "n_units", None)  # the swarms the verdict rests on
+        return (f"{r.verdict} at {r.size} robots, CPSO - PSO {float(r.estimate):+.2f} [{float(r.ci_lo):+.2f}, "
+                f"{float(r.ci_hi):+.2f}] mm/s" + (f" over {int(n)} swarms" if pd.notna(n) else "")
+                + f" (the CI {_rules_out(r)})")
+
+    return (f"Does CPSO beat PSO? {head} (amendment 2's powered test, notebook 15): "
+            + "; ".join(_one(r) for r in judged.itertuples()) + ".")
+
+
 def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) -> dict:
     """The answer first, from notebook 13's verdict table (``13_claims.csv``): the confirmatory claims
     reproduced and not (one entry per claim, by its claim-level verdict), the verdict counts, and the
@@ -200,30 +236,9 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) ->
         answer += "." if judged is None or not judged.empty else (
             " (notebook 15); it is not judged yet: its registered runs wait for the 1600-robot atlas-v2 pool.")
 
-    def _rules_out(r):
-        lo, hi = float(r.ci_lo), float(r.ci_hi)
-        if hi < paper:
-            return f"rules out the paper's +{paper:g} mm/s and any gain above {hi:+.2f}"
-        if lo > 0.0:
-            return f"rules out no gain and any gain below {lo:+.2f}"
-        return f"holds both 0 and the paper's +{paper:g} mm/s"
-
-    if judged is not None and not judged.empty:  # the test registered to decide it answers
-        import re
-
-        words = {"contradicted": "No, CPSO ends slower", "reproduced": "Yes", "inconclusive": "Undecided",
-                 "equivalent": f"Not by more than the +-{paper:g} mm/s margin"}
-        vs = set(judged["verdict"])
-        head = words.get(vs.pop(), "Undecided") if len(vs) == 1 else "It depends on the swarm size"
-
-        def _one(r):
-            n = re.search(r"over (\d+) swarms", str(r.ours))
-            return (f"{r.verdict} at {r.size} robots, CPSO - PSO {float(r.estimate):+.2f} [{float(r.ci_lo):+.2f}, "
-                    f"{float(r.ci_hi):+.2f}] mm/s" + (f" over {n.group(1)} swarms" if n else "")
-                    + f" (the CI {_rules_out(r)})")
-
-        answer = (f"Does CPSO beat PSO? {head} (amendment 2's powered test, notebook 15): "
-                  + "; ".join(_one(r) for r in judged.itertuples()) + ".")
+    powered_answer = central_answer(powered)
+    if powered_answer is not None:  # the test registered to decide it answers
+        answer = powered_answer
     where = f"; {len(newer)} judged with power in notebook 15" if newer else ""
     lines = [
         f"Reproduced ({len(reproduced)} of {len(by_claim)} confirmatory claims{where}): {'; '.join(reproduced) or 'none'}.",
