@@ -105,24 +105,31 @@ def test_the_powered_verdict_answers_once_judged():
     claims = pd.read_csv(ROOT / "data" / "results" / "13_claims.csv")
     pending = pd.DataFrame({"claim": ["cpso_gain_fig10"] * 2, "size": [200, 50], "verdict": ["not judged"] * 2,
                             "ours": ["-"] * 2})
-    assert "not judged yet" in answer_summary(claims, pending)["lines"][2]
+    assert "not judged yet" in answer_summary(claims, pending)["lines"][0]
     done = pending.assign(verdict=["contradicted", "equivalent"], ours=["CPSO - pso -0.150 [-0.21, -0.09]", "x"],
                           estimate=[-0.15, 0.02], ci_lo=[-0.21, -0.05], ci_hi=[-0.09, 0.09])
-    line = answer_summary(claims, done)["lines"][2]
+    line = answer_summary(claims, done)["lines"][0]
     assert line.startswith("Does CPSO beat PSO? It depends on the swarm size (amendment 2's powered test, notebook 15): "
                            "contradicted at 200 robots, CPSO - PSO -0.15 [-0.21, -0.09] mm/s (the CI rules out the "
                            "paper's +0.15 mm/s and any gain above -0.09)")
     assert "equivalent at 50 robots" in line and "not judged" not in line and "any gain above +0.09" in line
     up = done.assign(verdict="reproduced", ci_lo=[0.05, -0.01], ci_hi=[0.25, 0.3])
-    line = answer_summary(claims, up)["lines"][2]
+    line = answer_summary(claims, up)["lines"][0]
     assert line.startswith("Does CPSO beat PSO? Yes ")
     assert "rules out no gain and any gain below +0.05" in line and "holds both 0 and the paper's" in line
     no = done.assign(verdict="contradicted", n_units=pd.array([710, None], dtype="Int64"))
-    assert "No, CPSO ends slower" in answer_summary(claims, no)["lines"][2]
+    assert "No, CPSO ends slower" in answer_summary(claims, no)["lines"][0]
     # the number of swarms comes from the table's n_units column, not from its text
-    assert "[-0.21, -0.09] mm/s over 710 swarms (the CI" in answer_summary(claims, no)["lines"][2]
-    assert "over" not in answer_summary(claims, no)["lines"][2].split("50 robots")[1]
-    assert answer_summary(claims)["lines"][2] == answer_summary(claims, None)["lines"][2]
+    assert "[-0.21, -0.09] mm/s over 710 swarms (the CI" in answer_summary(claims, no)["lines"][0]
+    assert "over" not in answer_summary(claims, no)["lines"][0].split("50 robots")[1]
+    assert answer_summary(claims)["lines"][0] == answer_summary(claims, None)["lines"][0]
+    # the instrument check follows the answer, once the central claim is judged
+    check = pd.DataFrame([dict(n_robots=200, simulated_mm_s=-0.36, simulated_swarms=20, tabulated_mm_s=-0.2,
+                               tabulated_swarms=710, difference_mm_s=-0.16, ci_lo=-0.61, ci_hi=0.29, agree=True)])
+    assert answer_summary(claims, no, check)["n_central"] == 2
+    assert answer_summary(claims, no, check)["lines"][1].startswith(
+        "Do the simulator and the tabulated swarms agree? Yes at 200 robots")
+    assert not any("simulator agree" in t for t in answer_summary(claims, pending, check)["lines"])
 
 
 def test_notebook02_readings_follow_the_numbers():
@@ -267,9 +274,9 @@ def test_the_answer_takes_amendment2_verdicts_where_it_has_them():
                             "verdict": ["reproduced", "reproduced", "not shown", "not judged"], "ours": ["-"] * 4})
     s = answer_summary(claims, powered)
     n_rep = int((conf == "reproduced").sum()) + 1
-    assert s["lines"][0].startswith(f"Reproduced ({n_rep} of {len(conf)} confirmatory claims; 1 judged with power "
+    assert s["lines"][1].startswith(f"Reproduced ({n_rep} of {len(conf)} confirmatory claims; 1 judged with power "
                                     "in notebook 15)")
-    assert "more robots need fewer iterations (amendment 2)" in s["lines"][0]
+    assert "more robots need fewer iterations (amendment 2)" in s["lines"][1]
     assert s["counts"]["reproduced"] == n_rep and sum(s["counts"].values()) == len(conf)
     assert s["lines"][3] == ("Amendment 2's new claims (2, notebook 15): Reproduced (1): PSO converges much faster "
                              "than SA. Not shown (1): CPSO converges as fast as PSO.")

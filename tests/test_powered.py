@@ -333,10 +333,13 @@ def test_answer_lines_put_the_verdict_and_the_instrument_check_first(tmp_path):
     lines = answer_lines(verdicts, instrument, directory=tmp_path)
     assert lines[0].startswith("Does CPSO beat PSO? No, CPSO ends slower") and "over 710 swarms" in lines[0]
     assert "50 robots" not in lines[0]  # a size not judged yet is not answered
-    assert lines[1].startswith("Instrument check at 200 robots: waits for simulated_200 (0 of 10 chunks current")
-    assert lines[2] == ("Instrument check at 50 robots: the simulator's 20 swarms (+0.50 mm/s) and the 520 tabulated "
-                        "swarms (-0.10) agree by the registered Welch rule: difference +0.60 [-0.06, +1.25] mm/s.")
+    assert lines[1] == ("Do the simulator and the tabulated swarms agree? Yes at 50 robots (the registered Welch "
+                        "rule): CPSO - PSO, simulator minus table, +0.60 [-0.06, +1.25] mm/s at 50 (20 and 520 swarms).")
+    assert lines[2].startswith("Instrument check at 200 robots: waits for simulated_200 (0 of 10 chunks current")
     none = answer_lines(verdicts.assign(verdict="not judged"), instrument.iloc[:0], directory=tmp_path)
     assert none[0].startswith("Does CPSO beat PSO? Not judged yet") and "waits for simulated_50" in none[2]
+    assert len(none) == 3
     disagree = answer_lines(verdicts, instrument.assign(agree=False), directory=tmp_path)
-    assert "disagree by the registered Welch rule" in disagree[2]
+    assert disagree[1].startswith("Do the simulator and the tabulated swarms agree? No at 50 robots")
+    both = pd.concat([instrument.assign(n_robots=200), instrument.assign(agree=False)])
+    assert "At some sizes at 200 and 50 robots" in answer_lines(verdicts, both, directory=tmp_path)[1]

@@ -64,10 +64,12 @@ def landing_page(claims: pd.DataFrame, notebooks: list[Path]) -> str:
     from hexlib.book.claims import answer_from, answer_html, badge_html, claim_titles
 
     name, caption = landing_figure()
-    out = ["# hexswarm: the answer first", "", answer_html(answer_from(RESULTS)), "",
+    summary = answer_from(RESULTS)
+    # the central answer, the figure that shows it, then the other claims (all on the first screens)
+    out = ["# hexswarm: the answer first", "", answer_html(summary, "central"), "",
             f"```{{figure}} figures/{name}",
             ":alt: PSO and CPSO swarm mean speed per iteration at 200 and 50 robots, with 95 % bands",
-            ":width: 100%", "", caption, "```", "",
+            ":width: 100%", "", caption, "```", "", answer_html(summary, "rest"), "",
             "## Every claim, by its frozen rule", "",
             "One row per claim and swarm size; the rule is the one committed in `data/claims.toml` before the runs "
             "that judge it (open a row's rule). The analysis is in [notebook 13](notebooks/13_claims.ipynb).", "",

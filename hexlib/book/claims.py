@@ -187,12 +187,29 @@ def central_answer(powered: pd.DataFrame | None) -> str | None:
             + "; ".join(_one(r) for r in judged.itertuples()) + ".")
 
 
-def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) -> dict:
+def instrument_answer(instrument: pd.DataFrame | None) -> str | None:
+    """Whether the simulator-in-the-loop swarms and the tabulated ones agree (amendment 2's instrument
+    check, ``15_instrument.csv``), at each swarm size checked; None before any size is checked."""
+    if instrument is None or not len(instrument):
+        return None
+    rows = list(instrument.sort_values("n_robots", ascending=False).itertuples())
+    agree = {bool(r.agree) for r in rows}
+    head = ("Yes" if agree == {True} else "No" if agree == {False} else "At some sizes") + \
+        f" at {' and '.join(str(int(r.n_robots)) for r in rows)} robots"
+    each = [f"{r.difference_mm_s:+.2f} [{r.ci_lo:+.2f}, {r.ci_hi:+.2f}] mm/s at {int(r.n_robots)} "
+            f"({int(r.simulated_swarms)} and {int(r.tabulated_swarms)} swarms)" for r in rows]
+    return (f"Do the simulator and the tabulated swarms agree? {head} (the registered Welch rule): CPSO - PSO, "
+            "simulator minus table, " + "; ".join(each) + ".")
+
+
+def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None,
+                   instrument: pd.DataFrame | None = None) -> dict:
     """The answer first, from notebook 13's verdict table (``13_claims.csv``): the confirmatory claims
     reproduced and not (one entry per claim, by its claim-level verdict), the verdict counts, and the
     CPSO - PSO estimates with their CIs at each swarm size; texts for the README and the book.
     ``powered``: notebook 15's verdicts (``15_verdicts.csv``, amendment 2); once its central claim is
-    judged, that verdict answers the CPSO question (it was registered to decide it)."""
+    judged, that verdict answers the CPSO question (it was registered to decide it). ``instrument``:
+    its instrument check (``15_instrument.csv``), a line after the answer once a size is checked."""
     conf = claims[claims["role"] == "confirmatory"]
     by_claim = conf.drop_duplicates("claim").set_index("claim")["claim_verdict"].copy()
     titles = claim_titles()
@@ -240,11 +257,14 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) ->
     if powered_answer is not None:  # the test registered to decide it answers
         answer = powered_answer
     where = f"; {len(newer)} judged with power in notebook 15" if newer else ""
-    lines = [
+    # the central question first (its answer and, once checked, the instrument), then the claim counts
+    check = instrument_answer(instrument) if powered_answer is not None else None
+    lines = [answer] + ([check] if check is not None else [])
+    n_central = len(lines)
+    lines += [
         f"Reproduced ({len(reproduced)} of {len(by_claim)} confirmatory claims{where}): {'; '.join(reproduced) or 'none'}.",
         f"Not reproduced ({len(contradicted) + len(other)}): contradicted, {'; '.join(contradicted) or 'none'}; "
         f"not reproduced or not shown, {'; '.join(other) or 'none'}.",
-        answer,
     ]
     added = {c: v for c, v in a2.items() if c not in by_claim.index}
     if added:  # the statements amendment 2 gave a rule for the first time
@@ -256,7 +276,7 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None) ->
         lines.append(f"Amendment 2's new claims ({len(added)}, notebook 15): "
                      + " ".join(f"{v.capitalize()} ({len(by_verdict[v])}): {'; '.join(by_verdict[v])}." for v in order))
     counts = by_claim.value_counts().to_dict()
-    return {"lines": lines, "counts": counts, "gain": rows, "titles": title}
+    return {"lines": lines, "n_central": n_central, "counts": counts, "gain": rows, "titles": title}
 
 
 def _powered_claim_verdicts(powered: pd.DataFrame | None) -> dict[str, str]:
@@ -322,14 +342,15 @@ def notebook13_verdict_lines(results_dir, claims, where: str = "on 20 swarms") -
 
 def answer_from(results_dir) -> dict | None:
     """:func:`answer_summary` of the verdict tables in ``results_dir``: ``13_claims.csv`` and, when it
-    exists, ``15_verdicts.csv``; None before notebook 13 has run (one reading for README, book, dashboard)."""
+    exists, ``15_verdicts.csv`` and ``15_instrument.csv``; None before notebook 13 has run (one reading for README, book, dashboard)."""
     from pathlib import Path
 
     d = Path(results_dir)
     if not (d / "13_claims.csv").exists():
         return None
     powered = pd.read_csv(d / "15_verdicts.csv") if (d / "15_verdicts.csv").exists() else None
-    return answer_summary(pd.read_csv(d / "13_claims.csv"), powered)
+    instrument = pd.read_csv(d / "15_instrument.csv") if (d / "15_instrument.csv").exists() else None
+    return answer_summary(pd.read_csv(d / "13_claims.csv"), powered, instrument)
 
 
 #: the styles of :func:`answer_html` and :func:`badge_html` (the book and the dashboard include them)
@@ -349,12 +370,19 @@ def badge_html(verdict: str, text: str | None = None) -> str:
     return f'<span class="badge" style="background:{colour}">{html.escape(text or verdict)}</span>'
 
 
-def answer_html(summary: dict) -> str:
+def answer_html(summary: dict, part: str = "all") -> str:
     """The answer block of :func:`answer_summary` as HTML: its lines (heads in bold) and the verdict
-    counts as badges; one rendering for the book's landing page and the dashboard."""
+    counts as badges; one rendering for the book's landing page and the dashboard. ``part``: "all";
+    "central", the lines answering the central question (no badges); "rest", the other lines and the badges
+    (the landing page shows its figure between the two)."""
     import html
 
+    parts = {"all": slice(None), "central": slice(None, summary["n_central"]), "rest": slice(summary["n_central"], None)}
+    if part not in parts:
+        raise ValueError(f"part={part!r}: valid parts are {', '.join(parts)}")
     items = "".join(f"<li><strong>{html.escape(head)}:</strong>{html.escape(rest)}</li>"
-                    for head, _, rest in (line.partition(":") for line in summary["lines"]))
+                    for head, _, rest in (line.partition(":") for line in summary["lines"][parts[part]]))
     badges = " ".join(badge_html(v, f"{v}: {n}") for v, n in sorted(summary["counts"].items()))
+    if part == "central":
+        return f'<div class="answer"><ul>{items}</ul></div>'
     return f'<div class="answer"><ul>{items}</ul></div>\n<p>Confirmatory claims by verdict: {badges}</p>'

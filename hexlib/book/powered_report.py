@@ -15,26 +15,22 @@ __all__ = ["answer_lines", "registration_lines", "parts_table", "heldout_rerun_t
 
 
 def answer_lines(verdicts: pd.DataFrame, instrument: pd.DataFrame, directory=None) -> list[str]:
-    """The notebook's answer first: the central verdict (the README's text) and the instrument check at
-    each swarm size, or what each still waits for (generated from this run's tables)."""
-    from .claims import central_answer
+    """The notebook's answer first: the central verdict and the instrument check (the README's texts),
+    and what each size not checked yet waits for (generated from this run's tables)."""
+    from .claims import central_answer, instrument_answer
 
     lines = [central_answer(verdicts) or "Does CPSO beat PSO? Not judged yet: the central parts are missing "
              "(`python -m hexlib.powered status`)."]
-    done = {int(r.n_robots): r for r in instrument.itertuples()} if len(instrument) else {}
+    check = instrument_answer(instrument)
+    if check is not None:
+        lines.append(check)
+    done = {int(n) for n in instrument["n_robots"]} if len(instrument) else set()
     for n in (200, 50):
-        r = done.get(n)
-        if r is None:
+        if n not in done:
             st = P.part_status(f"simulated_{n}", directory)
             ok = sum(v == "ok" for v in st.values())
             lines.append(f"Instrument check at {n} robots: waits for simulated_{n} ({ok} of {len(st)} chunks current; "
                          f"`python -m hexlib.powered run --part simulated_{n}`).")
-            continue
-        word = "agree" if r.agree else "disagree"
-        lines.append(f"Instrument check at {n} robots: the simulator's {r.simulated_swarms} swarms "
-                     f"({r.simulated_mm_s:+.2f} mm/s) and the {r.tabulated_swarms} tabulated swarms ({r.tabulated_mm_s:+.2f}) "
-                     f"{word} by the registered Welch rule: difference {r.difference_mm_s:+.2f} "
-                     f"[{r.ci_lo:+.2f}, {r.ci_hi:+.2f}] mm/s.")
     return lines
 
 
