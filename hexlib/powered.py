@@ -47,7 +47,7 @@ from .claimspec import arm_label
 from .statistics import paired_difference, t_interval
 
 __all__ = ["A2_DIR", "PARTS", "Part", "part_configs", "run_part", "load_part", "load_parts", "part_status",
-           "fresh_trials", "family", "central_table", "diversity_table", "diversity_block", "instrument_check",
+           "fresh_trials", "family", "central_table", "diversity_table", "diversity_block", "instrument_check", "instrument_missing",
            "robustness_table", "FAMILY_TESTS"]
 
 A2_DIR = CLAIMS_DIR / "a2"
@@ -353,14 +353,20 @@ def central_table(table: pd.DataFrame, n: int) -> pd.DataFrame:
     return pd.DataFrame(out).rename_axis("seed").reset_index()
 
 
+def instrument_missing(parts: dict) -> dict[int, list[str]]:
+    """Per swarm size, the parts its instrument check still needs (the simulator part and the central
+    one); empty lists for the sizes that can be checked."""
+    return {n: [p for p in (f"simulated_{n}", f"central_{n}") if p not in parts] for n in (200, 50)}
+
+
 def instrument_check(parts: dict) -> pd.DataFrame:
     """[amendment_2.simulated] rule: per swarm size, the simulator's mean paired difference CPSO - PSO
     (iteration 49) against the tabulated one of the registered swarms; they agree when the 95 % Welch CI
     of the difference of the two means contains 0. Sizes whose parts are missing are left out."""
     rows = []
-    for n in (200, 50):
+    for n, missing in instrument_missing(parts).items():
         sim_name, tab_name = f"simulated_{n}", f"central_{n}"
-        if sim_name not in parts or tab_name not in parts:
+        if missing:
             continue
         sim = parts[sim_name]
         d_sim = (_per_seed(sim, arm_label("cpso", n, " simulator"), LAST)
@@ -453,7 +459,10 @@ def _bootstrap_median(x, rng):
 def family(parts: dict, *, rng: np.random.Generator, claims: dict | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(tests, verdicts): the 14 one-sided tests of the family with raw and Holm-adjusted p-values, and one
     row per claim of the amendment with its estimate, interval and verdict by its registered rule. A test
-    whose part is absent enters Holm with p = 1 and its claim is "not judged"."""
+    whose part is absent enters Holm with p = 1 and its claim is "not judged". ``n_units`` (both tables):
+    the independent units a test or verdict rests on: paired swarms for the swarm tests (for
+    more_robots_fewer_iterations, the swarms of all five sizes), robots for the 400-robot fresh-trial
+    claims; empty in the verdicts where a claim pools tests of different sizes or is not judged."""
     check_generator(rng)
     # every randomised test draws from its own child stream (in the order of FAMILY_TESTS, then the
     # verdicts' bootstrap), so whether one part exists never moves another test's p-value or interval

@@ -67,6 +67,11 @@ def test_landing_page_states_the_answer_from_the_verdicts(book):
     for line in s["lines"]:
         assert html.escape(line.split(":")[0]) in text
     assert re.search(r"1[35]_fig10_(bands|powered)\.png", text) and "<details>" in text and 'class="badge"' in text
+    # the central answer, then the figure that shows it, then the other claims
+    central = text.index(html.escape(s["lines"][0].split(":")[0]))
+    figure = re.search(r"1[35]_fig10_(bands|powered)\.png", text).start()
+    rest = text.index(html.escape(s["lines"][s["n_central"]].split(":")[0]))
+    assert central < figure < rest
 
 
 @pytest.mark.skipif(CHROMIUM is None and os.environ.get("HEXLIB_REQUIRE_BROWSER") != "1",
@@ -129,7 +134,10 @@ def test_the_powered_verdict_answers_once_judged():
     assert answer_summary(claims, no, check)["n_central"] == 2
     assert answer_summary(claims, no, check)["lines"][1].startswith(
         "Do the simulator and the tabulated swarms agree? Yes at 200 robots")
-    assert not any("simulator agree" in t for t in answer_summary(claims, pending, check)["lines"])
+    # before the central verdict the instrument table cannot exist (it needs the central parts): no line
+    assert answer_summary(claims, pending)["n_central"] == 1
+    assert not any(t.startswith("Do the simulator") for t in answer_summary(claims, pending)["lines"])
+    assert "its registered central parts are missing" in answer_summary(claims, pending)["lines"][0]
 
 
 def test_notebook02_readings_follow_the_numbers():

@@ -321,7 +321,7 @@ def test_gain_reading_lines_follow_the_numbers():
 
 
 def test_answer_lines_put_the_verdict_and_the_instrument_check_first(tmp_path):
-    """Notebook 15 opens with the central answer and, per size, the instrument check or what it waits for."""
+    """Notebook 15 opens with the central answer and, per size, the instrument check or the parts it waits for."""
     from hexlib.book.powered_report import answer_lines
 
     verdicts = pd.DataFrame([dict(claim="cpso_gain_fig10", size=200, verdict="contradicted", estimate=-0.2,
@@ -330,16 +330,27 @@ def test_answer_lines_put_the_verdict_and_the_instrument_check_first(tmp_path):
                                   ci_lo=float("nan"), ci_hi=float("nan"), n_units=None, ours="-")])
     instrument = pd.DataFrame([dict(n_robots=50, simulated_mm_s=0.5, simulated_swarms=20, tabulated_mm_s=-0.1,
                                     tabulated_swarms=520, difference_mm_s=0.6, ci_lo=-0.06, ci_hi=1.25, agree=True)])
-    lines = answer_lines(verdicts, instrument, directory=tmp_path)
+    parts = {"central_200": None, "simulated_50": None, "central_50": None}  # only the names matter here
+    lines = answer_lines(verdicts, instrument, parts, directory=tmp_path)
     assert lines[0].startswith("Does CPSO beat PSO? No, CPSO ends slower") and "over 710 swarms" in lines[0]
     assert "50 robots" not in lines[0]  # a size not judged yet is not answered
     assert lines[1] == ("Do the simulator and the tabulated swarms agree? Yes at 50 robots (the registered Welch "
-                        "rule): CPSO - PSO, simulator minus table, +0.60 [-0.06, +1.25] mm/s at 50 (20 and 520 swarms).")
-    assert lines[2].startswith("Instrument check at 200 robots: waits for simulated_200 (0 of 10 chunks current")
-    none = answer_lines(verdicts.assign(verdict="not judged"), instrument.iloc[:0], directory=tmp_path)
-    assert none[0].startswith("Does CPSO beat PSO? Not judged yet") and "waits for simulated_50" in none[2]
+                        "rule on CPSO - PSO): at 50 the simulator's 20 swarms +0.50 mm/s, the table's 520 -0.10, "
+                        "difference +0.60 [-0.06, +1.25].")
+    assert lines[2] == ("Instrument check at 200 robots: waits for simulated_200 (0 of 10 chunks current); "
+                        "`python -m hexlib.powered run --part simulated_200`.")
+    assert len(lines) == 3
+    # a complete simulator part without its central part waits for the central one, not for itself
+    only_sim = answer_lines(verdicts, instrument.iloc[:0], {"simulated_200": None}, directory=tmp_path)
+    assert only_sim[1].startswith("Instrument check at 200 robots: waits for central_200 (0 of 2 chunks current)")
+    assert "simulated_200" not in only_sim[1]
+    assert "waits for simulated_50 (0 of 2 chunks current) and central_50 (0 of 1 chunks current)" in only_sim[2]
+    none = answer_lines(verdicts.assign(verdict="not judged"), instrument.iloc[:0], {}, directory=tmp_path)
+    assert none[0].startswith("Does CPSO beat PSO? Amendment 2's powered test: it is not judged yet")
     assert len(none) == 3
-    disagree = answer_lines(verdicts, instrument.assign(agree=False), directory=tmp_path)
+    disagree = answer_lines(verdicts, instrument.assign(agree=False), parts, directory=tmp_path)
     assert disagree[1].startswith("Do the simulator and the tabulated swarms agree? No at 50 robots")
     both = pd.concat([instrument.assign(n_robots=200), instrument.assign(agree=False)])
-    assert "At some sizes at 200 and 50 robots" in answer_lines(verdicts, both, directory=tmp_path)[1]
+    assert "At some sizes at 200 and 50 robots" in answer_lines(verdicts, both, parts, directory=tmp_path)[1]
+    with pytest.raises(ValueError, match="agree verdict"):
+        answer_lines(verdicts, instrument.assign(agree=None), parts, directory=tmp_path)

@@ -151,6 +151,16 @@ VERDICT_COLOURS = {"reproduced": "#1a7f37", "not reproduced": "#9a6700", "not sh
                    "contradicted": "#cf222e", "reported": "#0969da", "equivalent": "#8250df", "inconclusive": "#6e7781"}
 
 
+def paper_gain_mm_s() -> float:
+    """The paper's CPSO - PSO at Fig. 10 (its two levels, 3.7 - 3.55 mm/s)."""
+    return round(PAPER_CPSO_MM_S - PAPER_PSO_MM_S, 6)
+
+
+#: what the answer says while amendment 2's central claim is not judged (README, book, notebook 15)
+CENTRAL_PENDING = ("it is not judged yet: its registered central parts are missing "
+                   "(`python -m hexlib.powered status`)")
+
+
 def central_answer(powered: pd.DataFrame | None) -> str | None:
     """The answer to "does CPSO beat PSO?" from amendment 2's verdicts (``15_verdicts.csv``): the
     verdict at each judged size with its estimate, CI, swarms and what the CI rules out; None while
@@ -160,9 +170,7 @@ def central_answer(powered: pd.DataFrame | None) -> str | None:
     judged = powered[(powered["claim"] == "cpso_gain_fig10") & (powered["verdict"] != "not judged")]
     if judged.empty:
         return None
-    from ..paper import value
-
-    paper = round(value("fig10.cpso_mean_mm_s") - value("fig10.pso_mean_mm_s"), 6)
+    paper = paper_gain_mm_s()
 
     def _rules_out(r):
         lo, hi = float(r.ci_lo), float(r.ci_hi)
@@ -193,13 +201,16 @@ def instrument_answer(instrument: pd.DataFrame | None) -> str | None:
     if instrument is None or not len(instrument):
         return None
     rows = list(instrument.sort_values("n_robots", ascending=False).itertuples())
+    if any(pd.isna(r.agree) for r in rows):
+        raise ValueError("instrument check: a row without its agree verdict (15_instrument.csv); re-run notebook 15")
     agree = {bool(r.agree) for r in rows}
     head = ("Yes" if agree == {True} else "No" if agree == {False} else "At some sizes") + \
         f" at {' and '.join(str(int(r.n_robots)) for r in rows)} robots"
-    each = [f"{r.difference_mm_s:+.2f} [{r.ci_lo:+.2f}, {r.ci_hi:+.2f}] mm/s at {int(r.n_robots)} "
-            f"({int(r.simulated_swarms)} and {int(r.tabulated_swarms)} swarms)" for r in rows]
-    return (f"Do the simulator and the tabulated swarms agree? {head} (the registered Welch rule): CPSO - PSO, "
-            "simulator minus table, " + "; ".join(each) + ".")
+    each = [f"at {int(r.n_robots)} the simulator's {int(r.simulated_swarms)} swarms {r.simulated_mm_s:+.2f} mm/s, the "
+            f"table's {int(r.tabulated_swarms)} {r.tabulated_mm_s:+.2f}, difference {r.difference_mm_s:+.2f} "
+            f"[{r.ci_lo:+.2f}, {r.ci_hi:+.2f}]" for r in rows]
+    return (f"Do the simulator and the tabulated swarms agree? {head} (the registered Welch rule on CPSO - PSO): "
+            + "; ".join(each) + ".")
 
 
 def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None,
@@ -209,7 +220,9 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None,
     CPSO - PSO estimates with their CIs at each swarm size; texts for the README and the book.
     ``powered``: notebook 15's verdicts (``15_verdicts.csv``, amendment 2); once its central claim is
     judged, that verdict answers the CPSO question (it was registered to decide it). ``instrument``:
-    its instrument check (``15_instrument.csv``), a line after the answer once a size is checked."""
+    its instrument check (``15_instrument.csv``), a line after the answer once a size is checked. Returns
+    ``lines`` (the central answer and the instrument line first, ``n_central`` of them, then the claim
+    counts), ``counts``, ``gain`` and ``titles``."""
     conf = claims[claims["role"] == "confirmatory"]
     by_claim = conf.drop_duplicates("claim").set_index("claim")["claim_verdict"].copy()
     titles = claim_titles()
@@ -242,23 +255,20 @@ def answer_summary(claims: pd.DataFrame, powered: pd.DataFrame | None = None,
     else:
         head = "Not shown"
     answer = f"Does CPSO beat PSO? {head}: CPSO - PSO " + "; ".join(_g(r) for r in rows) + "."
-    from ..paper import value
-
-    paper = round(value("fig10.cpso_mean_mm_s") - value("fig10.pso_mean_mm_s"), 6)
+    paper = paper_gain_mm_s()
     central = None if powered is None else powered[powered["claim"] == "cpso_gain_fig10"]
     judged = None if central is None else central[central["verdict"] != "not judged"]
     if tab and all(r["ci_lo"] < 0.0 < paper < r["ci_hi"] for r in tab):
         answer += (f" The tabulated CIs hold both 0 and the paper's +{paper:g} mm/s: these swarms cannot tell them apart;"
                    " the powered test of amendment 2 (data/claims.toml) decides it")
-        answer += "." if judged is None or not judged.empty else (
-            " (notebook 15); it is not judged yet: its registered runs wait for the 1600-robot atlas-v2 pool.")
+        answer += "." if judged is None or not judged.empty else f" (notebook 15); {CENTRAL_PENDING}."
 
     powered_answer = central_answer(powered)
     if powered_answer is not None:  # the test registered to decide it answers
         answer = powered_answer
     where = f"; {len(newer)} judged with power in notebook 15" if newer else ""
     # the central question first (its answer and, once checked, the instrument), then the claim counts
-    check = instrument_answer(instrument) if powered_answer is not None else None
+    check = instrument_answer(instrument)
     lines = [answer] + ([check] if check is not None else [])
     n_central = len(lines)
     lines += [

@@ -14,23 +14,23 @@ __all__ = ["answer_lines", "registration_lines", "parts_table", "heldout_rerun_t
            "fig10_powered", "gain_estimates", "gain_consistency", "gain_reading_lines"]
 
 
-def answer_lines(verdicts: pd.DataFrame, instrument: pd.DataFrame, directory=None) -> list[str]:
+def answer_lines(verdicts: pd.DataFrame, instrument: pd.DataFrame, parts: dict, directory=None) -> list[str]:
     """The notebook's answer first: the central verdict and the instrument check (the README's texts),
-    and what each size not checked yet waits for (generated from this run's tables)."""
-    from .claims import central_answer, instrument_answer
+    and, per swarm size not checked yet, the parts it waits for (generated from this run's tables)."""
+    from .claims import CENTRAL_PENDING, central_answer, instrument_answer
 
-    lines = [central_answer(verdicts) or "Does CPSO beat PSO? Not judged yet: the central parts are missing "
-             "(`python -m hexlib.powered status`)."]
+    lines = [central_answer(verdicts) or f"Does CPSO beat PSO? Amendment 2's powered test: {CENTRAL_PENDING}."]
     check = instrument_answer(instrument)
     if check is not None:
         lines.append(check)
-    done = {int(n) for n in instrument["n_robots"]} if len(instrument) else set()
-    for n in (200, 50):
-        if n not in done:
-            st = P.part_status(f"simulated_{n}", directory)
-            ok = sum(v == "ok" for v in st.values())
-            lines.append(f"Instrument check at {n} robots: waits for simulated_{n} ({ok} of {len(st)} chunks current; "
-                         f"`python -m hexlib.powered run --part simulated_{n}`).")
+    for n, missing in P.instrument_missing(parts).items():
+        if missing:
+            have = []
+            for name in missing:
+                st = P.part_status(name, directory)
+                have.append(f"{name} ({sum(v == 'ok' for v in st.values())} of {len(st)} chunks current)")
+            lines.append(f"Instrument check at {n} robots: waits for {' and '.join(have)}; "
+                         + " ".join(f"`python -m hexlib.powered run --part {name}`" for name in missing) + ".")
     return lines
 
 
