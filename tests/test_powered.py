@@ -318,6 +318,23 @@ def test_gain_reading_lines_follow_the_numbers():
     assert lines[-1].startswith(f"  Cochran's Q over the 3 current estimates: {q:.1f} on 2 df")
     assert "without notebook 13 (sim)" in lines[-1]
     assert gain_reading_lines(table.iloc[1:2])[0].startswith("200 robots: no registered estimate yet")
+    assert not any("Reading:" in t for t in lines)  # no registered simulator part: nothing to read it by
+
+    # a small tight draw of the instrument the registered simulator part measured with enough swarms: chance
+    sim = row("amendment 2 (simulated_200)", "sim", 20, -0.3, 0.95)
+    lines = gain_reading_lines(gain_consistency(pd.DataFrame(est_rows + [sim])))
+    assert lines[-1].startswith("  Reading: the same instrument with 20 registered swarms agrees with the registered "
+                                "estimate") and "notebook 13's 5 swarms, SD 0.22 x" in lines[-1]
+    # ... but not when that part itself disagrees with the registered estimate
+    off = row("amendment 2 (simulated_200)", "sim", 20, 0.9, 0.95)
+    assert not any("Reading:" in t for t in gain_reading_lines(gain_consistency(pd.DataFrame(est_rows + [off]))))
+    # the registered estimate singled out: its no-spread twin says how much the replayed spread accounts for
+    rows50 = [dict(r, n_robots=50, source=r["source"].replace("200", "50")) for r in (
+        row("amendment 2 (central_200)", "tab", 500, -0.1, 1.0), row("amendment 2 (central_200_nospread)", "tab", 500,
+                                                                      0.04, 0.9), row("nb13", "tab", 20, 0.2, 0.8),
+        row("amendment 2 (simulated_200)", "sim", 20, 0.5, 1.3))]
+    last = gain_reading_lines(gain_consistency(pd.DataFrame(rows50)))[-1]
+    assert last.startswith("  Reading: without the registered estimate the others are one effect") and "+0.14 [" in last
 
 
 def test_answer_lines_put_the_verdict_and_the_instrument_check_first(tmp_path):

@@ -304,5 +304,33 @@ def gain_reading_lines(consistency: pd.DataFrame) -> list[str]:
                      for k in range(len(use))]
             (q2, p2), src, ins = min(drops, key=lambda t: t[0][0])
             line += f"; without {src} ({ins}) {q2:.1f} on {len(use) - 2} df (p {p2:.2g})"
+            out.append(line + ".")
+            out += _outlier_reading(n, use, src, ins, rf, p2)
+            continue
         out.append(line + ".")
     return out
+
+
+def _outlier_reading(n, use, src, ins, rf, p_left) -> list[str]:
+    """What the row Cochran's Q singles out is, read from the other rows: a small draw of the same
+    instrument the registered simulator part measured with enough swarms (chance), or the registered
+    estimate itself (its instrument's replayed spread); nothing when the numbers say neither."""
+    if p_left < 0.05:  # the rest is not one effect either: no single row explains it
+        return []
+    sim = use[use["source"] == f"amendment 2 (simulated_{n})"]
+    out_row = use[(use["source"] == src) & (use["instrument"] == ins)].iloc[0]
+    if src != rf.source and len(sim) and ins == sim["instrument"].iloc[0] and sim["source"].iloc[0] != src:
+        r = sim.iloc[0]
+        if r.lo <= 0 <= r.hi and r.p_sd >= 0.05:
+            return [f"  Reading: the same instrument with {r.swarms} registered swarms agrees with the registered "
+                    f"estimate ({r.minus_registered_mm_s:+.2f} [{r.lo:+.2f}, {r.hi:+.2f}]) with its spread (SD "
+                    f"{r.sd_ratio:.2f} x, p {r.p_sd:.2g}); {src}'s {out_row.swarms} swarms, SD {out_row.sd_ratio:.2f} x "
+                    f"(p {out_row.p_sd:.2g}), are an unusually tight draw of it, not another result."]
+    if src == rf.source:
+        twin = use[use["source"] == f"amendment 2 (central_{n}_nospread)"]
+        if len(twin):
+            t = twin.iloc[0]
+            return [f"  Reading: without the registered estimate the others are one effect; of their distance from "
+                    f"it, the replayed single-trial spread accounts for {t.minus_registered_mm_s:+.2f} [{t.lo:+.2f}, "
+                    f"{t.hi:+.2f}] mm/s (the same swarms without it)."]
+    return []
