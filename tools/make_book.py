@@ -52,7 +52,8 @@ def landing_figure() -> tuple[str, str]:
         return "15_fig10_powered.png", (
             "PSO and CPSO at the paper's Fig. 10 setting (Table I weights, 50 iterations, identical starts) over "
             f"amendment 2's registered swarms, {n200} of 200 robots and {n50} of 50 (tabulated robots of the "
-            "1600-robot atlas-v2 pool): mean with its 95 % t band, and the paper's 3.55 and 3.7 mm/s where it reads "
+            "1600-robot atlas-v2 pool): mean with its 95 % t band; dashed, the instrument check's swarms of fresh "
+            "robots with the simulator in the loop where they exist; the paper's 3.55 and 3.7 mm/s where it reads "
             "its curves (notebook 15).")
     return "13_fig10_bands.png", (
         "PSO and CPSO at the paper's Fig. 10 setting (Table I weights, 50 iterations, identical starts): mean over "

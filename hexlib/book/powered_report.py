@@ -141,7 +141,8 @@ def level_table(parts: dict, iterations=(10, 49)) -> pd.DataFrame:
 
 def fig10_powered(parts: dict, paper_pso_mm_s: float, paper_cpso_mm_s: float, read_at: int = 10):
     """The paper's Fig. 10 with the registered swarms: per central part present, the swarm-mean measured
-    speed of PSO and CPSO at every iteration, the mean over the swarms with its 95 % t band, and the
+    speed of PSO and CPSO at every iteration, the mean over the swarms with its 95 % t band, the
+    simulator-in-the-loop swarms of the instrument check dashed where their part exists, and the
     paper's two values where it reads its curves; None when no central part exists."""
     import matplotlib.pyplot as plt
     import numpy as np
@@ -156,14 +157,19 @@ def fig10_powered(parts: dict, paper_pso_mm_s: float, paper_cpso_mm_s: float, re
         return None
     fig, axes = plt.subplots(1, len(sizes), figsize=(5.8 * len(sizes), 3.8), squeeze=False, sharey=True)
     for ax, n in zip(axes[0], sizes):
-        t = parts[f"central_{n}"]
-        for arm, colour in (("pso", "tab:blue"), ("cpso", "tab:orange")):
-            cur = seed_curves(t, arm_label(arm, n), P.METRIC)  # iterations x seeds
-            m = cur.mean(axis=1).to_numpy()
-            half = stats.t.ppf(0.975, cur.shape[1] - 1) * cur.std(axis=1, ddof=1).to_numpy() / np.sqrt(cur.shape[1])
-            it = cur.index.to_numpy()
-            ax.plot(it, m, color=colour, label=f"{arm.upper()} (mean of {cur.shape[1]} swarms, 95 % band)")
-            ax.fill_between(it, m - half, m + half, color=colour, alpha=0.25, lw=0)
+        # the registered instrument (tabulated), and where it exists the simulator check (dashed)
+        sources = [(parts[f"central_{n}"], "", "", "-", 0.25)]
+        if f"simulated_{n}" in parts:
+            sources.append((parts[f"simulated_{n}"], " simulator", ", simulator, fresh robots", "--", 0.08))
+        for t, suffix, what, style, alpha in sources:
+            for arm, colour in (("pso", "tab:blue"), ("cpso", "tab:orange")):
+                cur = seed_curves(t, arm_label(arm, n, suffix), P.METRIC)  # iterations x seeds
+                m = cur.mean(axis=1).to_numpy()
+                half = (stats.t.ppf(0.975, cur.shape[1] - 1) * cur.std(axis=1, ddof=1).to_numpy()
+                        / np.sqrt(cur.shape[1]))
+                it = cur.index.to_numpy()
+                ax.plot(it, m, style, color=colour, label=f"{arm.upper()} (mean of {cur.shape[1]} swarms{what}, 95 % band)")
+                ax.fill_between(it, m - half, m + half, color=colour, alpha=alpha, lw=0)
         if n == 200:  # the paper's Fig. 10 is a 200-robot swarm
             ax.plot([read_at], [paper_pso_mm_s], "s", mfc="none", color="tab:blue", label=f"paper PSO ({paper_pso_mm_s:g})")
             ax.plot([read_at], [paper_cpso_mm_s], "o", mfc="none", color="tab:orange",
