@@ -303,6 +303,7 @@ def gain_reading_lines(consistency: pd.DataFrame) -> list[str]:
         use = g[~g["superseded"].astype(bool)]
         line = (f"  Cochran's Q over the {len(use)} current estimates: {rf.cochran_q:.1f} on {rf.q_df} df "
                 f"(p {rf.p_q:.2g})")
+        reading = []
         if len(use) > 2:  # leave one out: which estimate carries the heterogeneity
             se = (use["sd_mm_s"] / np.sqrt(use["swarms"])).to_numpy()
             est = use["estimate_mm_s"].to_numpy()
@@ -310,10 +311,8 @@ def gain_reading_lines(consistency: pd.DataFrame) -> list[str]:
                      for k in range(len(use))]
             (q2, p2), src, ins = min(drops, key=lambda t: t[0][0])
             line += f"; without {src} ({ins}) {q2:.1f} on {len(use) - 2} df (p {p2:.2g})"
-            out.append(line + ".")
-            out += _outlier_reading(n, use, src, ins, rf, p2)
-            continue
-        out.append(line + ".")
+            reading = _outlier_reading(n, use, src, ins, rf, p2)
+        out += [line + "."] + reading
     return out
 
 
