@@ -47,8 +47,8 @@ from .claimspec import arm_label
 from .statistics import paired_difference, t_interval
 
 __all__ = ["A2_DIR", "PARTS", "Part", "part_configs", "run_part", "load_part", "load_parts", "part_status",
-           "fresh_trials", "family", "central_table", "diversity_table", "diversity_block", "instrument_check", "instrument_missing",
-           "robustness_table", "FAMILY_TESTS"]
+           "part_counts", "fresh_trials", "family", "central_table", "diversity_table", "diversity_block",
+           "instrument_check", "instrument_missing", "robustness_table", "FAMILY_TESTS"]
 
 A2_DIR = CLAIMS_DIR / "a2"
 POOL = "d1.0"
@@ -208,6 +208,14 @@ def part_status(name: str, directory=None) -> dict[str, str]:
             out[stem] = "damaged"  # the table is not the one its manifest was written for
         else:
             out[stem] = "ok" if m.get("digest") == _digest(p, seeds) else "stale"
+    return out
+
+
+def part_counts(name: str, directory=None) -> dict[str, int]:
+    """How many chunk files of a part are in each state of :func:`part_status`, and ``total``."""
+    st = part_status(name, directory)
+    out = {k: sum(v == k for v in st.values()) for k in ("ok", "missing", "stale", "damaged")}
+    out["total"] = len(st)
     return out
 
 

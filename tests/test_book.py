@@ -290,3 +290,15 @@ def test_the_answer_takes_amendment2_verdicts_where_it_has_them():
                              "than SA. Not shown (1): CPSO converges as fast as PSO.")
     # a row not judged changes nothing: diversity keeps notebook 13's verdict, untagged
     assert "(amendment 2)" not in s["titles"]["diversity_hurts_pso"]
+
+
+def test_answer_html_before_any_verdict_says_how_to_get_them(tmp_path):
+    """An empty results directory (notebook 13 not run): the answer block names the command, the rest is empty,
+    and a part that does not exist is refused."""
+    from hexlib.book.claims import NO_VERDICTS_HTML, answer_from, answer_html
+
+    assert answer_from(tmp_path) is None
+    assert answer_html(None) == answer_html(None, "central") == NO_VERDICTS_HTML and "make reproduce" in NO_VERDICTS_HTML
+    assert answer_html(None, "rest") == ""
+    with pytest.raises(ValueError, match="part='first'"):
+        answer_html(None, "first")

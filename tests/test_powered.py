@@ -74,6 +74,7 @@ def test_run_and_load_part(tmp_path, syn_v2):
     written = P.run_part("central_50", directory=tmp_path, cache_dir=tmp_path / "cache", progress=False, max_chunks=1)
     assert [p.name for p in written] == ["central_50.3000-3001.csv.gz"]
     assert P.part_status("central_50", tmp_path) == {"central_50.3000-3001": "ok", "central_50.3002-3002": "missing"}
+    assert P.part_counts("central_50", tmp_path) == dict(ok=1, missing=1, stale=0, damaged=0, total=2)
     first = written[0].read_bytes()
     P.run_part("central_50", directory=tmp_path, cache_dir=tmp_path / "cache2", progress=False)
     assert (tmp_path / "central_50.3000-3001.csv.gz").read_bytes() == first  # an ok chunk is not run again
@@ -88,6 +89,7 @@ def test_run_and_load_part(tmp_path, syn_v2):
     good = (tmp_path / "central_50.3002-3002.csv.gz").read_bytes()
     (tmp_path / "central_50.3002-3002.csv.gz").write_bytes(written[0].read_bytes())  # a table under another manifest
     assert P.part_status("central_50", tmp_path)["central_50.3002-3002"] == "damaged"
+    assert P.part_counts("central_50", tmp_path) == dict(ok=1, missing=0, stale=0, damaged=1, total=2)
     with pytest.raises(StaleClaimsError, match="damaged"):
         P.load_part("central_50", tmp_path)
     (tmp_path / "central_50.3002-3002.csv.gz").write_bytes(good)
@@ -282,6 +284,7 @@ def test_gain_estimates_and_their_consistency(tmp_path):
                        ci_lo=8.0, ci_hi=10.0)]).to_csv(tmp_path / "13_fig10_differences.csv", index=False)
     est = gain_estimates({"central_200": tab, "simulated_200": sim}, tmp_path)
     assert list(est["source"]) == ["notebook 13", "amendment 2 (central_200)", "amendment 2 (simulated_200)"]
+    assert list(est["part"]) == ["nb13_simulated_200", "central_200", "simulated_200"]
     d = (P._per_seed(tab, "cpso@200", 49) - P._per_seed(tab, "pso@200", 49)).to_numpy()
     reg = est.iloc[1]
     assert reg["swarms"] == 60 and reg["estimate_mm_s"] == pytest.approx(d.mean())
@@ -298,12 +301,14 @@ def test_gain_estimates_and_their_consistency(tmp_path):
 def test_gain_reading_lines_follow_the_numbers():
     from hexlib.book.powered_report import gain_consistency, gain_reading_lines
 
-    def row(source, instrument, swarms, est, sd, superseded=False):
-        return dict(n_robots=200, source=source, instrument=instrument, swarms=swarms, estimate_mm_s=est,
+    def row(part, source, instrument, swarms, est, sd, superseded=False):
+        return dict(n_robots=200, part=part, source=source, instrument=instrument, swarms=swarms, estimate_mm_s=est,
                     ci_lo=np.nan, ci_hi=np.nan, sd_mm_s=sd, se_mm_s=sd / np.sqrt(swarms), superseded=superseded)
 
-    est_rows = [row("amendment 2 (central_200)", "tab", 700, -0.2, 0.9), row("notebook 13", "sim", 5, -0.7, 0.2),
-                row("old", "sim", 5, 0.1, 0.8, superseded=True), row("nospread", "tab", 700, -0.1, 0.9)]
+    est_rows = [row("central_200", "amendment 2 (central_200)", "tab", 700, -0.2, 0.9),
+                row("nb13_simulated_200", "notebook 13", "sim", 5, -0.7, 0.2),
+                row("nb03_heldout", "old", "sim", 5, 0.1, 0.8, superseded=True),
+                row("central_200_nospread", "nospread", "tab", 700, -0.1, 0.9)]
     table = gain_consistency(pd.DataFrame(est_rows))
     lines = gain_reading_lines(table)
     assert lines[0] == "200 robots: the registered estimate is -0.200 mm/s over 700 swarms (per-swarm SD 0.90 mm/s)."
@@ -321,18 +326,19 @@ def test_gain_reading_lines_follow_the_numbers():
     assert not any("Reading:" in t for t in lines)  # no registered simulator part: nothing to read it by
 
     # a small tight draw of the instrument the registered simulator part measured with enough swarms: chance
-    sim = row("amendment 2 (simulated_200)", "sim", 20, -0.3, 0.95)
+    sim = row("simulated_200", "amendment 2 (simulated_200)", "sim", 20, -0.3, 0.95)
     lines = gain_reading_lines(gain_consistency(pd.DataFrame(est_rows + [sim])))
     assert lines[-1].startswith("  Reading: the same instrument with 20 registered swarms agrees with the registered "
                                 "estimate") and "notebook 13's 5 swarms, SD 0.22 x" in lines[-1]
     # ... but not when that part itself disagrees with the registered estimate
-    off = row("amendment 2 (simulated_200)", "sim", 20, 0.9, 0.95)
+    off = row("simulated_200", "amendment 2 (simulated_200)", "sim", 20, 0.9, 0.95)
     assert not any("Reading:" in t for t in gain_reading_lines(gain_consistency(pd.DataFrame(est_rows + [off]))))
     # the registered estimate singled out: its no-spread twin says how much the replayed spread accounts for
-    rows50 = [dict(r, n_robots=50, source=r["source"].replace("200", "50")) for r in (
-        row("amendment 2 (central_200)", "tab", 500, -0.1, 1.0), row("amendment 2 (central_200_nospread)", "tab", 500,
-                                                                      0.04, 0.9), row("nb13", "tab", 20, 0.2, 0.8),
-        row("amendment 2 (simulated_200)", "sim", 20, 0.5, 1.3))]
+    rows50 = [dict(r, n_robots=50, part=r["part"].replace("200", "50"), source=r["source"].replace("200", "50"))
+              for r in (row("central_200", "amendment 2 (central_200)", "tab", 500, -0.1, 1.0),
+                        row("central_200_nospread", "amendment 2 (central_200_nospread)", "tab", 500, 0.04, 0.9),
+                        row("nb13_tabulated_200", "nb13", "tab", 20, 0.2, 0.8),
+                        row("simulated_200", "amendment 2 (simulated_200)", "sim", 20, 0.5, 1.3))]
     last = gain_reading_lines(gain_consistency(pd.DataFrame(rows50)))[-1]
     assert last.startswith("  Reading: without the registered estimate the others are one effect") and "+0.14 [" in last
 

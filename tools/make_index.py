@@ -92,7 +92,7 @@ def _answer_html(html_dir: Path) -> str:
 
     summary = answer_from(ROOT / "data" / "results")
     if summary is None:
-        return "<p><em>No verdicts yet: run make reproduce (notebook 13).</em></p>"
+        return answer_html(None)
     answer = answer_html(summary)
     sys.path.insert(0, str(ROOT / "tools"))
     from make_book import landing_figure  # one choice of Fig. 10 for the book and the dashboard

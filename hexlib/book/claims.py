@@ -380,16 +380,23 @@ def badge_html(verdict: str, text: str | None = None) -> str:
     return f'<span class="badge" style="background:{colour}">{html.escape(text or verdict)}</span>'
 
 
-def answer_html(summary: dict, part: str = "all") -> str:
+#: what the answer block says before notebook 13 has written its verdicts (:func:`answer_from` is None)
+NO_VERDICTS_HTML = "<p><em>No verdicts yet: run make reproduce (notebook 13).</em></p>"
+
+
+def answer_html(summary: dict | None, part: str = "all") -> str:
     """The answer block of :func:`answer_summary` as HTML: its lines (heads in bold) and the verdict
     counts as badges; one rendering for the book's landing page and the dashboard. ``part``: "all";
     "central", the lines answering the central question (no badges); "rest", the other lines and the badges
-    (the landing page shows its figure between the two)."""
+    (the landing page shows its figure between the two). ``summary`` None (no verdicts yet):
+    :data:`NO_VERDICTS_HTML` for "all" and "central", nothing for "rest"."""
     import html
 
+    if part not in ("all", "central", "rest"):
+        raise ValueError(f"part={part!r}: valid parts are all, central, rest")
+    if summary is None:
+        return "" if part == "rest" else NO_VERDICTS_HTML
     parts = {"all": slice(None), "central": slice(None, summary["n_central"]), "rest": slice(summary["n_central"], None)}
-    if part not in parts:
-        raise ValueError(f"part={part!r}: valid parts are {', '.join(parts)}")
     items = "".join(f"<li><strong>{html.escape(head)}:</strong>{html.escape(rest)}</li>"
                     for head, _, rest in (line.partition(":") for line in summary["lines"][parts[part]]))
     badges = " ".join(badge_html(v, f"{v}: {n}") for v, n in sorted(summary["counts"].items()))

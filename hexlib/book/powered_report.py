@@ -27,8 +27,8 @@ def answer_lines(verdicts: pd.DataFrame, instrument: pd.DataFrame, parts: dict, 
         if missing:
             have = []
             for name in missing:
-                st = P.part_status(name, directory)
-                have.append(f"{name} ({sum(v == 'ok' for v in st.values())} of {len(st)} chunks current)")
+                c = P.part_counts(name, directory)
+                have.append(f"{name} ({c['ok']} of {c['total']} chunks current)")
             lines.append(f"Instrument check at {n} robots: waits for {' and '.join(have)}; "
                          + " ".join(f"`python -m hexlib.powered run --part {name}`" for name in missing) + ".")
     return lines
@@ -54,11 +54,10 @@ def parts_table(directory=None) -> pd.DataFrame:
     """One row per part: what it judges, its seeds, and how many of its chunk files are current."""
     rows = []
     for name, p in P.PARTS.items():
-        st = P.part_status(name, directory)
+        c = P.part_counts(name, directory)
         rows.append({"part": name, "judges": p.what, "seeds": f"{p.seeds[0]}-{p.seeds[-1]}", "n_robots": p.n_robots,
                      "trial_spread": p.trial_spread if p.kind not in ("fresh", "simulated") else "simulator",
-                     "chunks": len(st), "ok": sum(v == "ok" for v in st.values()),
-                     "stale": sum(v == "stale" for v in st.values())})
+                     "chunks": c["total"], "ok": c["ok"], "stale": c["stale"]})
     return pd.DataFrame(rows)
 
 
@@ -180,8 +179,9 @@ def fig10_powered(parts: dict, paper_pso_mm_s: float, paper_cpso_mm_s: float, re
     return fig
 
 
-def _row(source, instrument, n, swarms, mean, lo, hi, sd=None, superseded=False):
+def _row(part, source, instrument, n, swarms, mean, lo, hi, sd=None, superseded=False):
     """One estimate of CPSO - PSO with its SE (from the per-swarm SD, else from its 95 % t interval);
+    ``part``: the key code finds the row by (an amendment 2 part name, or where else it comes from);
     ``superseded``: the same swarms were run again (left out of the consistency test)."""
     import math
 
@@ -190,7 +190,7 @@ def _row(source, instrument, n, swarms, mean, lo, hi, sd=None, superseded=False)
     if sd is None and swarms > 1:
         sd = (hi - lo) / (2 * stats.t.ppf(0.975, swarms - 1)) * math.sqrt(swarms)
     se = sd / math.sqrt(swarms) if sd is not None and swarms > 1 else float("nan")
-    return dict(n_robots=n, source=source, instrument=instrument, swarms=swarms, estimate_mm_s=float(mean),
+    return dict(n_robots=n, part=part, source=source, instrument=instrument, swarms=swarms, estimate_mm_s=float(mean),
                 ci_lo=float(lo), ci_hi=float(hi), sd_mm_s=sd, se_mm_s=se, superseded=superseded)
 
 
@@ -210,12 +210,12 @@ def gain_estimates(parts: dict, results_dir) -> pd.DataFrame:
     ho = d / "03_heldout.csv"
     if ho.exists():
         r = pd.read_csv(ho).set_index("check").loc["cpso_minus_pso_sign"]
-        rows.append(_row("notebook 03 held-out (old clustering)", "simulator, fresh robots", 200, 5, r.value, r.ci_lo,
+        rows.append(_row("nb03_heldout", "notebook 03 held-out (old clustering)", "simulator, fresh robots", 200, 5, r.value, r.ci_lo,
                          r.ci_hi, superseded=(d / "15_heldout_rerun.csv").exists()))
     rr = d / "15_heldout_rerun.csv"
     if rr.exists():
         r = pd.read_csv(rr).set_index("check").loc["cpso_minus_pso_sign"]
-        rows.append(_row("notebook 03 held-out, re-run (today's clustering)", "simulator, fresh robots", 200, 5,
+        rows.append(_row("nb03_heldout_rerun", "notebook 03 held-out, re-run (today's clustering)", "simulator, fresh robots", 200, 5,
                          r.rerun_value, r.ci_lo, r.ci_hi))
     f = d / "13_fig10_differences.csv"
     if f.exists():
@@ -223,7 +223,8 @@ def gain_estimates(parts: dict, results_dir) -> pd.DataFrame:
         for r in t[(t["metric"] == "mean_speed_mm_s") & (t["iteration"].astype(str) == "last")].itertuples():
             size, _, tag = str(r.a).split("@")[1].partition(" ")
             what = "simulator, fresh robots" if tag == "simulator" else "tabulated atlas-v1 (400-robot pool)"
-            rows.append(_row("notebook 13", what, int(size), int(r.n_seeds), r.mean_diff, r.ci_lo, r.ci_hi))
+            key = f"nb13_{'simulated' if tag == 'simulator' else 'tabulated'}_{size}"
+            rows.append(_row(key, "notebook 13", what, int(size), int(r.n_seeds), r.mean_diff, r.ci_lo, r.ci_hi))
     for n in (200, 50):
         for part, what, tag in ((f"central_{n}", "tabulated atlas-v2, spread replayed (registered)", ""),
                                 (f"central_{n}_nospread", "tabulated atlas-v2, no spread", ""),
@@ -234,7 +235,7 @@ def gain_estimates(parts: dict, results_dir) -> pd.DataFrame:
             dif = P._per_seed(t, arm_label("cpso", n, tag), P.LAST) - P._per_seed(t, arm_label("pso", n, tag), P.LAST)
             dif = dif.dropna().to_numpy()
             m, lo, hi = t_interval(dif)
-            rows.append(_row(f"amendment 2 ({part})", what, n, dif.size, m, lo, hi, float(dif.std(ddof=1))))
+            rows.append(_row(part, f"amendment 2 ({part})", what, n, dif.size, m, lo, hi, float(dif.std(ddof=1))))
     return pd.DataFrame(rows)
 
 
@@ -252,12 +253,12 @@ def gain_consistency(estimates: pd.DataFrame) -> pd.DataFrame:
         g = g[g["se_mm_s"] > 0]
         use = g[~g["superseded"].astype(bool)]
         q, p_q = _q(use["estimate_mm_s"].to_numpy(), use["se_mm_s"].to_numpy())
-        ref = g[g["source"] == f"amendment 2 (central_{n})"]
+        ref = g[g["part"] == f"central_{n}"]
         for r in g.itertuples():
-            row = dict(n_robots=n, source=r.source, instrument=r.instrument, swarms=r.swarms,
+            row = dict(n_robots=n, part=r.part, source=r.source, instrument=r.instrument, swarms=r.swarms,
                        estimate_mm_s=r.estimate_mm_s, sd_mm_s=r.sd_mm_s, superseded=bool(r.superseded), cochran_q=q,
                        q_df=len(use) - 1, p_q=p_q)
-            if not ref.empty and r.source != ref["source"].iloc[0]:
+            if not ref.empty and r.part != ref["part"].iloc[0]:
                 rf = ref.iloc[0]
                 diff = r.estimate_mm_s - rf.estimate_mm_s
                 half = stats.norm.ppf(0.975) * float(np.hypot(r.se_mm_s, rf.se_mm_s))
@@ -287,14 +288,14 @@ def gain_reading_lines(consistency: pd.DataFrame) -> list[str]:
 
     out = []
     for n, g in consistency.groupby("n_robots", sort=False):
-        ref = g[g["source"] == f"amendment 2 (central_{n})"]
+        ref = g[g["part"] == f"central_{n}"]
         if ref.empty:
             out.append(f"{n} robots: no registered estimate yet (central_{n} is missing).")
             continue
         rf = ref.iloc[0]
         out.append(f"{n} robots: the registered estimate is {rf.estimate_mm_s:+.3f} mm/s over {rf.swarms} swarms "
                    f"(per-swarm SD {rf.sd_mm_s:.2f} mm/s).")
-        for r in g[g["source"] != rf.source].itertuples():
+        for r in g[g["part"] != rf.part].itertuples():
             tag = " (superseded by its re-run)" if r.superseded else ""
             where = "inside" if r.lo <= 0 <= r.hi else "outside"
             out.append(f"  {r.source}{tag}, {r.instrument}, {r.swarms} swarms: {r.estimate_mm_s:+.2f} mm/s, "
@@ -307,32 +308,31 @@ def gain_reading_lines(consistency: pd.DataFrame) -> list[str]:
         if len(use) > 2:  # leave one out: which estimate carries the heterogeneity
             se = (use["sd_mm_s"] / np.sqrt(use["swarms"])).to_numpy()
             est = use["estimate_mm_s"].to_numpy()
-            drops = [(_q(np.delete(est, k), np.delete(se, k)), use["source"].iloc[k], use["instrument"].iloc[k])
-                     for k in range(len(use))]
-            (q2, p2), src, ins = min(drops, key=lambda t: t[0][0])
-            line += f"; without {src} ({ins}) {q2:.1f} on {len(use) - 2} df (p {p2:.2g})"
-            reading = _outlier_reading(n, use, src, ins, rf, p2)
+            drops = [(_q(np.delete(est, k), np.delete(se, k)), use.iloc[k]) for k in range(len(use))]
+            (q2, p2), out_row = min(drops, key=lambda t: t[0][0])
+            line += f"; without {out_row.source} ({out_row.instrument}) {q2:.1f} on {len(use) - 2} df (p {p2:.2g})"
+            reading = _outlier_reading(n, use, out_row, rf, p2)
         out += [line + "."] + reading
     return out
 
 
-def _outlier_reading(n, use, src, ins, rf, p_left) -> list[str]:
+def _outlier_reading(n, use, out_row, rf, p_left) -> list[str]:
     """What the row Cochran's Q singles out is, read from the other rows: a small draw of the same
     instrument the registered simulator part measured with enough swarms (chance), or the registered
     estimate itself (its instrument's replayed spread); nothing when the numbers say neither."""
     if p_left < 0.05:  # the rest is not one effect either: no single row explains it
         return []
-    sim = use[use["source"] == f"amendment 2 (simulated_{n})"]
-    out_row = use[(use["source"] == src) & (use["instrument"] == ins)].iloc[0]
-    if src != rf.source and len(sim) and ins == sim["instrument"].iloc[0] and sim["source"].iloc[0] != src:
+    sim = use[use["part"] == f"simulated_{n}"]
+    if out_row.part != rf.part and len(sim) and out_row.instrument == sim["instrument"].iloc[0] \
+            and sim["part"].iloc[0] != out_row.part:
         r = sim.iloc[0]
         if r.lo <= 0 <= r.hi and r.p_sd >= 0.05:
             return [f"  Reading: the same instrument with {r.swarms} registered swarms agrees with the registered "
                     f"estimate ({r.minus_registered_mm_s:+.2f} [{r.lo:+.2f}, {r.hi:+.2f}]) with its spread (SD "
-                    f"{r.sd_ratio:.2f} x, p {r.p_sd:.2g}); {src}'s {out_row.swarms} swarms, SD {out_row.sd_ratio:.2f} x "
+                    f"{r.sd_ratio:.2f} x, p {r.p_sd:.2g}); {out_row.source}'s {out_row.swarms} swarms, SD {out_row.sd_ratio:.2f} x "
                     f"(p {out_row.p_sd:.2g}), are an unusually tight draw of it, not another result."]
-    if src == rf.source:
-        twin = use[use["source"] == f"amendment 2 (central_{n}_nospread)"]
+    if out_row.part == rf.part:
+        twin = use[use["part"] == f"central_{n}_nospread"]
         if len(twin):
             t = twin.iloc[0]
             return [f"  Reading: without the registered estimate the others are one effect; of their distance from "
