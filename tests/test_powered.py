@@ -227,6 +227,20 @@ def test_diversity_test_permutes_labels_within_seeds(monkeypatch):
         P.diversity_table(weak.assign(label="pso@50"))
 
 
+def test_diversity_levels_summarise_each_level_of_each_part():
+    from hexlib.book.powered_report import diversity_levels
+
+    rng = np.random.default_rng(9)
+    reg, nos = _fake_diversity(-0.02, rng), _fake_diversity(-0.01, rng)
+    out = diversity_levels({"diversity": reg, "diversity_nospread": nos})
+    assert list(out["part"]) == ["diversity"] * 4 + ["diversity_nospread"] * 4
+    assert list(out["diversity"])[:4] == [0.0, 0.5, 1.0, 2.0] and (out["swarms"] == 24).all()
+    want = reg[reg["label"] == "pso@d2"]["frac_oracle"]
+    row = out[(out["part"] == "diversity") & (out["diversity"] == 2.0)].iloc[0]
+    assert row["frac_oracle"] == pytest.approx(want.mean()) and row["ci_lo"] < want.mean() < row["ci_hi"]
+    assert diversity_levels({}).empty
+
+
 def test_level_table_reads_each_instrument_present():
     from hexlib.book.powered_report import level_table
 

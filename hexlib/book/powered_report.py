@@ -11,7 +11,7 @@ import pandas as pd
 from .. import powered as P
 
 __all__ = ["answer_lines", "registration_lines", "parts_table", "heldout_rerun_table", "central_figure", "verdict_lines", "level_table",
-           "fig10_powered", "gain_estimates", "gain_consistency", "gain_reading_lines"]
+           "fig10_powered", "diversity_levels", "gain_estimates", "gain_consistency", "gain_reading_lines"]
 
 
 def answer_lines(verdicts: pd.DataFrame, instrument: pd.DataFrame, parts: dict, directory=None) -> list[str]:
@@ -135,6 +135,25 @@ def level_table(parts: dict, iterations=(10, 49)) -> pd.DataFrame:
                     rows.append(dict(n_robots=n, instrument=what, arm=arm, iteration=it, mean_mm_s=float(v.mean()),
                                      se_mm_s=float(v.std(ddof=1) / len(v) ** 0.5) if len(v) > 1 else float("nan"),
                                      swarms=len(v)))
+    return pd.DataFrame(rows)
+
+
+def diversity_levels(parts: dict) -> pd.DataFrame:
+    """diversity_hurts_pso, level by level: per diversity part present (with the replayed spread, the
+    registered one, and without it) and diversity level, the mean deployed / oracle fraction of PSO at
+    iteration 49 over the level's swarms with its 95 % t interval. Descriptive: the verdict is the
+    within-seed Spearman test of the family (section 2)."""
+    from ..statistics import t_interval
+
+    rows = []
+    for part, what in (("diversity", "tabulated, spread replayed (registered)"), ("diversity_nospread", "tabulated, no spread")):
+        t = parts.get(part)
+        if t is None:
+            continue
+        for d, g in P.diversity_table(t).groupby("diversity"):
+            m, lo, hi = t_interval(g["frac_oracle"].to_numpy())
+            rows.append(dict(part=part, instrument=what, diversity=float(d), swarms=len(g), frac_oracle=m, ci_lo=lo,
+                             ci_hi=hi))
     return pd.DataFrame(rows)
 
 
