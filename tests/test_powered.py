@@ -229,15 +229,19 @@ def test_diversity_test_permutes_labels_within_seeds(monkeypatch):
 
 def test_diversity_levels_summarise_each_level_of_each_part():
     from hexlib.book.powered_report import diversity_levels
+    from hexlib.statistics import t_interval
 
     rng = np.random.default_rng(9)
     reg, nos = _fake_diversity(-0.02, rng), _fake_diversity(-0.01, rng)
     out = diversity_levels({"diversity": reg, "diversity_nospread": nos})
     assert list(out["part"]) == ["diversity"] * 4 + ["diversity_nospread"] * 4
     assert list(out["diversity"])[:4] == [0.0, 0.5, 1.0, 2.0] and (out["swarms"] == 24).all()
-    want = reg[reg["label"] == "pso@d2"]["frac_oracle"]
-    row = out[(out["part"] == "diversity") & (out["diversity"] == 2.0)].iloc[0]
-    assert row["frac_oracle"] == pytest.approx(want.mean()) and row["ci_lo"] < want.mean() < row["ci_hi"]
+    assert list(out["instrument"]) == (["tabulated, spread replayed (registered)"] * 4
+                                       + ["tabulated, no spread"] * 4)
+    for part, table in (("diversity", reg), ("diversity_nospread", nos)):  # each part read from its own table
+        want = table[table["label"] == "pso@d2"]["frac_oracle"].to_numpy()
+        row = out[(out["part"] == part) & (out["diversity"] == 2.0)].iloc[0]
+        assert (row["frac_oracle"], row["ci_lo"], row["ci_hi"]) == pytest.approx(t_interval(want))
     assert diversity_levels({}).empty
 
 
@@ -319,7 +323,8 @@ def test_gain_reading_lines_follow_the_numbers():
         return dict(n_robots=200, part=part, source=source, instrument=instrument, swarms=swarms, estimate_mm_s=est,
                     ci_lo=np.nan, ci_hi=np.nan, sd_mm_s=sd, se_mm_s=sd / np.sqrt(swarms), superseded=superseded)
 
-    est_rows = [row("central_200", "amendment 2 (central_200)", "tab", 700, -0.2, 0.9),
+    # source texts unlike the part names: only the part key can find the registered row and its twins
+    est_rows = [row("central_200", "registered", "tab", 700, -0.2, 0.9),
                 row("nb13_simulated_200", "notebook 13", "sim", 5, -0.7, 0.2),
                 row("nb03_heldout", "old", "sim", 5, 0.1, 0.8, superseded=True),
                 row("central_200_nospread", "nospread", "tab", 700, -0.1, 0.9)]
@@ -340,19 +345,19 @@ def test_gain_reading_lines_follow_the_numbers():
     assert not any("Reading:" in t for t in lines)  # no registered simulator part: nothing to read it by
 
     # a small tight draw of the instrument the registered simulator part measured with enough swarms: chance
-    sim = row("simulated_200", "amendment 2 (simulated_200)", "sim", 20, -0.3, 0.95)
+    sim = row("simulated_200", "sim part", "sim", 20, -0.3, 0.95)
     lines = gain_reading_lines(gain_consistency(pd.DataFrame(est_rows + [sim])))
     assert lines[-1].startswith("  Reading: the same instrument with 20 registered swarms agrees with the registered "
                                 "estimate") and "notebook 13's 5 swarms, SD 0.22 x" in lines[-1]
     # ... but not when that part itself disagrees with the registered estimate
-    off = row("simulated_200", "amendment 2 (simulated_200)", "sim", 20, 0.9, 0.95)
+    off = row("simulated_200", "sim part", "sim", 20, 0.9, 0.95)
     assert not any("Reading:" in t for t in gain_reading_lines(gain_consistency(pd.DataFrame(est_rows + [off]))))
     # the registered estimate singled out: its no-spread twin says how much the replayed spread accounts for
-    rows50 = [dict(r, n_robots=50, part=r["part"].replace("200", "50"), source=r["source"].replace("200", "50"))
-              for r in (row("central_200", "amendment 2 (central_200)", "tab", 500, -0.1, 1.0),
-                        row("central_200_nospread", "amendment 2 (central_200_nospread)", "tab", 500, 0.04, 0.9),
+    rows50 = [dict(r, n_robots=50, part=r["part"].replace("200", "50"))
+              for r in (row("central_200", "registered", "tab", 500, -0.1, 1.0),
+                        row("central_200_nospread", "twin", "tab", 500, 0.04, 0.9),
                         row("nb13_tabulated_200", "nb13", "tab", 20, 0.2, 0.8),
-                        row("simulated_200", "amendment 2 (simulated_200)", "sim", 20, 0.5, 1.3))]
+                        row("simulated_200", "sim part", "sim", 20, 0.5, 1.3))]
     last = gain_reading_lines(gain_consistency(pd.DataFrame(rows50)))[-1]
     assert last.startswith("  Reading: without the registered estimate the others are one effect") and "+0.14 [" in last
 

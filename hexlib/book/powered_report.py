@@ -140,8 +140,9 @@ def level_table(parts: dict, iterations=(10, 49)) -> pd.DataFrame:
 
 def diversity_levels(parts: dict) -> pd.DataFrame:
     """diversity_hurts_pso, level by level: per diversity part present (with the replayed spread, the
-    registered one, and without it) and diversity level, the mean deployed / oracle fraction of PSO at
-    iteration 49 over the level's swarms with its 95 % t interval. Descriptive: the verdict is the
+    registered one, and without it) and diversity level, the mean over the level's swarms of PSO's
+    ``frac_oracle`` at iteration 49 (the swarm's summed deployed speed over its summed oracle speed) with
+    its 95 % t interval. Descriptive: the verdict is the
     within-seed Spearman test of the family (section 2)."""
     from ..statistics import t_interval
 
@@ -218,7 +219,7 @@ def gain_estimates(parts: dict, results_dir) -> pd.DataFrame:
     per-swarm SD, SE and 95 % interval: notebook 03's held-out simulator swarms (before the packing change)
     and their re-run with today's clustering, notebook 13's tabulated swarms (atlas-v1, 400-robot pool)
     and its simulator swarms, and amendment 2's parts that exist (tabulated with and without the replayed
-    spread, the simulator on fresh robots). Rows whose source is missing are left out."""
+    spread, the simulator on fresh robots). Rows whose input file or part is missing are left out."""
     from pathlib import Path
 
     from ..claimspec import arm_label
