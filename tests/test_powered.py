@@ -90,6 +90,10 @@ def test_run_and_load_part(tmp_path, syn_v2):
     (tmp_path / "central_50.3002-3002.csv.gz").write_bytes(written[0].read_bytes())  # a table under another manifest
     assert P.part_status("central_50", tmp_path)["central_50.3002-3002"] == "damaged"
     assert P.part_counts("central_50", tmp_path) == dict(ok=1, missing=0, stale=0, damaged=1, total=2)
+    from hexlib.book.powered_report import parts_table
+
+    row = parts_table(tmp_path).set_index("part").loc["central_50"]
+    assert (row["chunks"], row["ok"], row["stale"], row["damaged"]) == (2, 1, 0, 1)
     with pytest.raises(StaleClaimsError, match="damaged"):
         P.load_part("central_50", tmp_path)
     (tmp_path / "central_50.3002-3002.csv.gz").write_bytes(good)

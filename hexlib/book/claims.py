@@ -381,7 +381,8 @@ def badge_html(verdict: str, text: str | None = None) -> str:
 
 
 #: what the answer block says before notebook 13 has written its verdicts (:func:`answer_from` is None)
-NO_VERDICTS_HTML = "<p><em>No verdicts yet: run make reproduce (notebook 13).</em></p>"
+NO_VERDICTS_TEXT = "No verdicts yet: run make reproduce (notebook 13)."
+NO_VERDICTS_HTML = f"<p><em>{NO_VERDICTS_TEXT}</em></p>"
 
 
 def answer_html(summary: dict | None, part: str = "all") -> str:

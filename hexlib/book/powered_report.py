@@ -51,13 +51,14 @@ def registration_lines(claims: dict) -> list[str]:
 
 
 def parts_table(directory=None) -> pd.DataFrame:
-    """One row per part: what it judges, its seeds, and how many of its chunk files are current."""
+    """One row per part: what it judges, its seeds, and how many of its chunk files are current, stale
+    (other inputs) or damaged (not the table their manifest recorded)."""
     rows = []
     for name, p in P.PARTS.items():
         c = P.part_counts(name, directory)
         rows.append({"part": name, "judges": p.what, "seeds": f"{p.seeds[0]}-{p.seeds[-1]}", "n_robots": p.n_robots,
                      "trial_spread": p.trial_spread if p.kind not in ("fresh", "simulated") else "simulator",
-                     "chunks": c["total"], "ok": c["ok"], "stale": c["stale"]})
+                     "chunks": c["total"], "ok": c["ok"], "stale": c["stale"], "damaged": c["damaged"]})
     return pd.DataFrame(rows)
 
 
